@@ -1,0 +1,110 @@
+"""Action maps.
+
+An action map owns the gymnasium action space of one car and turns a batch of actions into backend
+:class:`~racekit.backends.base.Controls`. It may keep per-car state (the thesis integrates a steering rate).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+from pydantic import Field
+
+from racekit.backends.base import Controls
+from racekit.context import World
+from racekit.registry import Params, Registry
+
+
+class ActionMap:
+    """Base class: subclasses set :attr:`space` and implement :meth:`controls`.
+
+    Args:
+        world: track, car and step length.
+        n: number of cars.
+    """
+
+    space: spaces.Space
+
+    def __init__(self, world: World, n: int) -> None:
+        self.world = world
+        self.n = n
+
+    def reset(self, index: np.ndarray) -> None:
+        """Forget per-car state for cars ``index`` (a new episode)."""
+
+    def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
+        """Map ``(N, ...)`` actions to controls; also return the steering rate as a fraction of its maximum."""
+        raise NotImplementedError
+
+
+ACTIONS: Registry[ActionMap] = Registry("action space")
+
+
+def _pedals(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One axis for both pedals: positive = throttle, negative = brake."""
+    return np.clip(a, 0.0, 1.0), np.clip(-a, 0.0, 1.0)
+
+
+class SteerRateParams(Params):
+    """The thesis's action space.
+
+    Args:
+        steer_rate_per_step: change of the normalised steering value (-1..1) for a full-scale action, per step
+            (the thesis: 0.2).
+    """
+
+    steer_rate_per_step: float = Field(0.2, gt=0.0, le=2.0)
+
+
+class ThrottleSteerRate(ActionMap):
+    """Box(2) in [-1, 1]: throttle (negative = brake) and steering *rate*, integrated into a steering value."""
+
+    def __init__(self, params: SteerRateParams, world: World, n: int) -> None:
+        super().__init__(world, n)
+        self.rate = params.steer_rate_per_step
+        self.space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.steering = np.zeros(n)
+
+    def reset(self, index: np.ndarray) -> None:
+        self.steering[index] = 0.0
+
+    def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
+        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.n, 2), -1.0, 1.0)
+        throttle, brake = _pedals(a[:, 0])
+        previous = self.steering.copy()
+        self.steering = np.clip(self.steering + a[:, 1] * self.rate, -1.0, 1.0)
+        # The rate actually applied (saturated at full lock), as the thesis's s_dot / s_dot_max.
+        rate = (self.steering - previous) / self.rate
+        steer = self.steering * self.world.vehicle.max_steer_rad
+        return Controls(throttle=throttle, brake=brake, steer=steer), rate
+
+
+@ACTIONS.register("throttle_steer_rate", SteerRateParams)
+def throttle_steer_rate(params: SteerRateParams, world: World, n: int) -> ActionMap:
+    """Thesis: Box(2) throttle/brake and steering rate (x0.2 per step), steering integrated."""
+    return ThrottleSteerRate(params, world, n)
+
+
+class ThrottleSteer(ActionMap):
+    """Box(2) in [-1, 1]: throttle (negative = brake) and steering angle as a fraction of full lock."""
+
+    def __init__(self, params: Params, world: World, n: int) -> None:
+        super().__init__(world, n)
+        self.space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.previous = np.zeros(n)
+
+    def reset(self, index: np.ndarray) -> None:
+        self.previous[index] = 0.0
+
+    def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
+        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.n, 2), -1.0, 1.0)
+        throttle, brake = _pedals(a[:, 0])
+        rate = (a[:, 1] - self.previous) / 2.0
+        self.previous = a[:, 1].copy()
+        return Controls(throttle=throttle, brake=brake, steer=a[:, 1] * self.world.vehicle.max_steer_rad), rate
+
+
+@ACTIONS.register("throttle_steer")
+def throttle_steer(params: Params, world: World, n: int) -> ActionMap:
+    """Box(2) throttle/brake and steering angle (fraction of full lock)."""
+    return ThrottleSteer(params, world, n)

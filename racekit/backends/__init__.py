@@ -1,0 +1,20 @@
+"""Backends: simulators that step N cars at once behind one interface."""
+
+from __future__ import annotations
+
+from racekit.backends.base import Backend, CarState, Controls
+from racekit.backends.simple2d import Simple2DBackend, Simple2DParams
+from racekit.registry import Registry
+from racekit.tracks import Track
+from racekit.vehicles.params import VehicleParams
+
+BACKENDS: Registry[Backend] = Registry("backend")
+
+
+@BACKENDS.register("simple2d", Simple2DParams)
+def simple2d(params: Simple2DParams, track: Track, vehicle: VehicleParams, n: int) -> Backend:
+    """Built-in 2D dynamic single-track model (numba), N cars per call; the default."""
+    return Simple2DBackend(params, track, vehicle, n)
+
+
+__all__ = ["BACKENDS", "Backend", "CarState", "Controls", "Simple2DBackend", "Simple2DParams"]

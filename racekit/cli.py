@@ -1,0 +1,187 @@
+"""The ``racekit`` command: ``train``, ``evaluate``, ``list``.
+
+``racekit train`` hands its arguments to Hydra, so every Hydra feature works: overrides, ``-m`` multirun,
+launchers (``hydra/launcher=joblib``), ``hydra.run.dir=...``. User mistakes end with exit code 2 and a message
+naming the key or file; a run interrupted by Ctrl-C saves a checkpoint and exits 130.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import traceback
+from pathlib import Path
+from typing import Any
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+from racekit.errors import CheckpointError, ConfigError, RacekitError
+
+USAGE = """usage: racekit COMMAND [ARGS]
+
+commands:
+  train [OVERRIDES...]             train an experiment (Hydra overrides, -m for a sweep)
+  evaluate RUN_DIR [OVERRIDES...]  evaluate a trained run (track=, vehicle=, backend=, episodes=N, model=stage_K)
+  list [GROUP]                     every config option and registered component, with its source
+
+examples:
+  racekit train
+  racekit train reward=thesis_speed2 curriculum=stages8 budget.steps=20000
+  racekit train -m seed=1,2,3 hydra/launcher=joblib
+  racekit train resume=outputs/2026-12-15/10-31-07
+  racekit evaluate outputs/2026-12-15/10-31-07 vehicle=bastion episodes=3
+"""
+
+_task_started = False
+
+
+def _fail(exc: RacekitError) -> None:
+    print(f"racekit: error: {exc}", file=sys.stderr)
+
+
+@hydra.main(version_base="1.3", config_path="conf", config_name="train")
+def _train_task(cfg: DictConfig) -> float | None:
+    """One Hydra job: validate, train, evaluate. Returns the best lap time (for sweepers), None without a lap."""
+    global _task_started
+    _task_started = True
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    from racekit.config import to_container
+    from racekit.evaluation import format_summary
+    from racekit.plugins import load_plugins
+    from racekit.runner import train
+    from racekit.spec import validate_config
+
+    hydra_cfg = HydraConfig.get()
+    run_dir = Path(hydra_cfg.runtime.output_dir)
+    multirun = hydra_cfg.mode == RunMode.MULTIRUN
+    try:
+        load_plugins()  # again: a launcher may run this job in a fresh process
+        spec = validate_config(to_container(cfg))
+        summary = train(spec, run_dir)
+    except RacekitError as exc:
+        _fail(exc)
+        (run_dir / "error.json").write_text(json.dumps({"error": str(exc), "type": type(exc).__name__}))
+        if multirun:
+            return None
+        raise SystemExit(exc.exit_code) from None
+    except Exception:
+        (run_dir / "error.json").write_text(json.dumps({"error": traceback.format_exc(), "type": "internal"}))
+        raise
+    print(format_summary(summary))
+    print(f"run directory: {run_dir}\n  summary: {run_dir / 'eval' / 'summary.json'}\n  figures: "
+          f"{run_dir / 'eval' / 'path.png'}, {run_dir / 'figures' / 'episode_reward.png'}")
+    lap = summary["lap_time_s"]
+    return float(lap["best"]) if lap else None
+
+
+def _resume_overrides(overrides: list[str]) -> list[str]:
+    """``resume=RUN_DIR``: the run's own overrides again, in its own directory, plus any new ones after them."""
+    resume = [o for o in overrides if o.startswith("resume=")]
+    if not resume:
+        return overrides
+    run_dir = Path(resume[-1].split("=", 1)[1]).expanduser()
+    saved_path = run_dir / ".hydra" / "overrides.yaml"
+    if not saved_path.exists():
+        raise CheckpointError(f"resume={run_dir}: not a racekit run directory (no .hydra/overrides.yaml)")
+    saved = [str(o) for o in OmegaConf.load(saved_path)]  # type: ignore[union-attr]
+    keep = [o for o in saved if not o.startswith(("resume=", "hydra.run.dir=", "hydra.searchpath="))]
+    extra = [o for o in overrides if not o.startswith("resume=")]
+    return [*keep, *extra, f"resume={run_dir}", f"hydra.run.dir={run_dir}"]
+
+
+def train_command(args: list[str]) -> int:
+    from racekit.config import searchpath_override
+
+    overrides = _resume_overrides(args)
+    sys.argv = ["racekit train", *searchpath_override(), *overrides]
+    try:
+        _train_task()
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+        # Hydra exits 1 when composition fails (an unknown option, a bad override): a user mistake.
+        if code == 1 and not _task_started:
+            return 2
+        return code
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+def _load_run(run_dir: Path, extra: list[str]) -> tuple[Any, list[str]]:
+    from racekit.config import load_spec
+
+    saved_path = run_dir / ".hydra" / "overrides.yaml"
+    if not saved_path.exists():
+        raise CheckpointError(f"{run_dir}: not a racekit run directory (no .hydra/overrides.yaml)")
+    saved = [str(o) for o in OmegaConf.load(saved_path)]  # type: ignore[union-attr]
+    saved = [o for o in saved if not o.startswith(("resume=", "hydra."))]
+    return load_spec([*saved, *extra]), saved
+
+
+def evaluate_command(args: list[str]) -> int:
+    from racekit.algos import ALGOS
+    from racekit.evaluation import evaluate_model, format_summary
+    from racekit.runner import _load_model
+
+    if not args or "=" in args[0]:
+        raise ConfigError("racekit evaluate: give the run directory first: racekit evaluate RUN_DIR [OVERRIDES]")
+    run_dir = Path(args[0])
+    model_name, extra = "final", []
+    for arg in args[1:]:
+        key, _, value = arg.partition("=")
+        if key == "episodes":
+            extra.append(f"eval.episodes={value}")
+        elif key == "model":
+            model_name = value
+        else:
+            extra.append(arg)
+    spec, _ = _load_run(run_dir, extra)
+    model_path = run_dir / "models" / f"{model_name}.zip"
+    if not model_path.exists():
+        available = sorted(p.stem for p in (run_dir / "models").glob("*.zip") if not p.name.startswith("ckpt_"))
+        raise CheckpointError(f"{model_path}: no such model. Available: {', '.join(available) or 'none'}")
+    entry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
+    model = _load_model(entry, model_path, None, spec.device)
+    tag = "_".join(a.replace("/", "-") for a in args[1:]) or model_name
+    out = run_dir / "eval" if tag == "final" else run_dir / "eval" / tag
+    summary = evaluate_model(spec, model, out)
+    print(format_summary(summary))
+    print(f"summary: {out / 'summary.json'}")
+    return 0
+
+
+def list_command(args: list[str]) -> int:
+    from racekit.catalog import render
+
+    print(render(args[0] if args else None), end="")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``racekit`` console script."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help", "help"):
+        print(USAGE)
+        return 0
+    command, rest = args[0], args[1:]
+    commands = {"train": train_command, "evaluate": evaluate_command, "list": list_command}
+    if command not in commands:
+        print(f"racekit: unknown command '{command}'\n\n{USAGE}", file=sys.stderr)
+        return 2
+    try:
+        from racekit.plugins import load_plugins
+
+        load_plugins()
+        return commands[command](rest)
+    except RacekitError as exc:
+        _fail(exc)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

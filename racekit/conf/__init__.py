@@ -1,0 +1,1 @@
+"""racekit's Hydra config groups (a package, so ``pkg://racekit.conf`` works from an installed wheel)."""

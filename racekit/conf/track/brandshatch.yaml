@@ -1,0 +1,4 @@
+# Brands Hatch, UK (DTM, 3.90 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: BrandsHatch
+reverse: false

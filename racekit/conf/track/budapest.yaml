@@ -1,0 +1,4 @@
+# Hungaroring, Budapest, Hungary (F1, 4.38 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Budapest
+reverse: false

@@ -1,0 +1,4 @@
+# Circuit de Barcelona-Catalunya, Spain (F1, 4.65 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Catalunya
+reverse: false

@@ -1,0 +1,6 @@
+# Your own track file: a DeepRacer route .npy or a TUM-format .csv (set track.path=...).
+type: file
+path: ???
+format: auto
+name: null
+reverse: false

@@ -1,0 +1,4 @@
+# Hockenheimring, Germany (F1/DTM, 4.57 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Hockenheim
+reverse: false

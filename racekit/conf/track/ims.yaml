@@ -1,0 +1,4 @@
+# Indianapolis Motor Speedway oval, USA (IndyCar, 4.02 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: IMS
+reverse: false

@@ -1,0 +1,4 @@
+# Autodromo Hermanos Rodriguez, Mexico City (F1, 4.30 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: MexicoCity
+reverse: false

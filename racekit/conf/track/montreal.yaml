@@ -1,0 +1,4 @@
+# Circuit Gilles Villeneuve, Montreal, Canada (F1, 4.36 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Montreal
+reverse: false

@@ -1,0 +1,4 @@
+# Nuerburgring GP circuit, Germany (DTM, 5.14 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Nuerburgring
+reverse: false

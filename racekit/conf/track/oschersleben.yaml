@@ -1,0 +1,4 @@
+# Motorsport Arena Oschersleben, Germany (DTM, 3.69 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Oschersleben
+reverse: false

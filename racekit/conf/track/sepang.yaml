@@ -1,0 +1,4 @@
+# Sepang International Circuit, Malaysia (F1, 5.54 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Sepang
+reverse: false

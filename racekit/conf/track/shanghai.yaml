@@ -1,0 +1,4 @@
+# Shanghai International Circuit, China (F1, 5.45 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Shanghai
+reverse: false

@@ -1,0 +1,4 @@
+# Sochi Autodrom, Russia (F1, 5.84 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: Sochi
+reverse: false

@@ -1,0 +1,4 @@
+# Yas Marina Circuit, Abu Dhabi (F1, 5.55 km) from the TUM racetrack-database, LGPL-3.0.
+type: tum
+circuit: YasMarina
+reverse: false

@@ -1,0 +1,46 @@
+# racekit's primary config: `racekit train` composes this with the groups below and your overrides.
+defaults:
+  - backend: simple2d
+  - track: oval
+  - vehicle: etk800
+  - observation: thesis
+  - action: thesis
+  - reward: thesis_speed2
+  - termination: thesis
+  - curriculum: quick
+  - algo: sac
+  - experiment: null
+  - _self_
+
+name: default
+seed: 42
+n_envs: 1
+device: cpu
+resume: null
+
+budget:
+  steps: null
+
+env:
+  action_hz: 5.0
+
+eval:
+  episodes: 1
+  deterministic: true
+
+checkpoint:
+  every_steps: 10000
+
+log:
+  tensorboard: true
+  csv: true
+  progress_bar: true
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra:job.num}
+  job:
+    chdir: false

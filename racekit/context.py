@@ -1,0 +1,148 @@
+"""The world and the step context: the one thing observation components, reward terms and terminations see.
+
+Each step the env builds one context for the whole batch. Terms read arrays from it; nothing reaches into the
+backend, so every backend gets the same observations, rewards and terminations, and a DeepRacer ``params`` dict
+is just another view of the same context.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from racekit.backends.base import CarState
+from racekit.tracks import Track
+from racekit.vehicles.params import VehicleParams
+
+
+@dataclass(frozen=True)
+class World:
+    """Build-time facts handed to every component factory.
+
+    Args:
+        track: the track driven.
+        vehicle: the car.
+        dt: seconds per env step (1 / action rate).
+    """
+
+    track: Track
+    vehicle: VehicleParams
+    dt: float
+
+
+@dataclass
+class Snapshot:
+    """Where N cars are relative to the track at one instant. Every field is ``(N,)``.
+
+    Args:
+        x, y, yaw: pose, m and rad.
+        speed: magnitude of the velocity, m/s.
+        centreline_speed: velocity projected on the centre-line tangent (thesis eq. 8), m/s.
+        s: arc position on the centre line, m.
+        d: lateral offset, left positive, m.
+        index: centre-line segment index (a hint for the next projection).
+        heading_error: car heading minus centre-line heading, wrapped to [-pi, pi) (the thesis's theta).
+        on_road: the car's reference point is on the road surface.
+        distance: arc length driven since the episode started, m (negative when driven backwards).
+        damage: accumulated damage, J.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    speed: np.ndarray
+    centreline_speed: np.ndarray
+    s: np.ndarray
+    d: np.ndarray
+    index: np.ndarray
+    heading_error: np.ndarray
+    on_road: np.ndarray
+    distance: np.ndarray
+    damage: np.ndarray
+
+    def take(self, idx: np.ndarray) -> Snapshot:
+        return Snapshot(**{k: v[idx] for k, v in self.__dict__.items()})
+
+    def put(self, idx: np.ndarray, other: Snapshot) -> None:
+        for k, v in self.__dict__.items():
+            v[idx] = getattr(other, k)
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def snapshot(
+    track: Track, state: CarState, hint: np.ndarray | None, previous: Snapshot | None = None
+) -> Snapshot:
+    """Project the cars onto the track and measure them.
+
+    Args:
+        track: the track.
+        state: the cars.
+        hint: the previous segment indices (keeps the projection right where a centre line crosses itself), or
+            None for a global search (after a reset).
+        previous: the snapshot one step earlier, to accumulate ``distance``; None at the start of an episode.
+    """
+    xy = np.stack([state.x, state.y], axis=1)
+    proj = track.project(xy, hint=hint)
+    vel = state.velocity_world
+    tangent = np.stack([np.cos(proj.heading), np.sin(proj.heading)], axis=1)
+    if previous is None:
+        distance = np.zeros(state.x.shape[0])
+    else:
+        ds = proj.s - previous.s
+        ds = (ds + 0.5 * track.length) % track.length - 0.5 * track.length
+        distance = previous.distance + ds
+    return Snapshot(
+        x=state.x.copy(),
+        y=state.y.copy(),
+        yaw=state.yaw.copy(),
+        speed=state.speed,
+        centreline_speed=np.einsum("ij,ij->i", vel, tangent),
+        s=proj.s,
+        d=proj.d,
+        index=proj.index,
+        heading_error=wrap_angle(state.yaw - proj.heading),
+        on_road=track.contains(xy, projection=proj),
+        distance=distance,
+        damage=state.damage.copy(),
+    )
+
+
+@dataclass
+class StepContext:
+    """Everything about one step of N cars.
+
+    Args:
+        track: the track.
+        state: the backend's car state after the step (electrics, actuators).
+        before: the snapshot before the action took effect.
+        after: the snapshot after.
+        action: ``(N, ...)`` the policy's actions as given.
+        steer_rate: ``(N,)`` steering rate as a fraction of its maximum, -1..1 (0 for action spaces without one).
+        dt: seconds per step.
+        steps: ``(N,)`` steps taken in this episode, this one included.
+        elapsed: ``(N,)`` seconds since the episode started.
+        target_distance: ``(N,)`` arc length that completes the episode (lap fraction x track length), m.
+        terminated_by: name of each termination that fired this step -> ``(N,)`` bool; filled before rewards.
+        failed: ``(N,)`` bool, a failure termination fired (off road, wrong way, damage).
+        truncated: ``(N,)`` bool, a truncation (timeout) fired.
+        rng: the env's random generator (sensor noise); seeded by ``reset(seed=...)``.
+    """
+
+    track: Track
+    state: CarState
+    before: Snapshot
+    after: Snapshot
+    action: np.ndarray
+    steer_rate: np.ndarray
+    dt: float
+    steps: np.ndarray
+    elapsed: np.ndarray
+    target_distance: np.ndarray
+    terminated_by: dict[str, np.ndarray] = field(default_factory=dict)
+    failed: np.ndarray | None = None
+    truncated: np.ndarray | None = None
+    rng: np.random.Generator = field(default_factory=np.random.default_rng)

@@ -1,0 +1,219 @@
+"""The batched race: N cars, one track, one call per step.
+
+:class:`RaceCore` is the single code path behind :class:`~racekit.envs.race_env.RaceEnv` (a batch of one) and
+:class:`~racekit.envs.vec_env.RaceVecEnv` (an SB3 ``VecEnv`` of N). It builds every component from a validated
+:class:`~racekit.spec.ExperimentSpec`, steps the backend, builds the step context and evaluates observations,
+rewards and terminations on whole arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from racekit.actions import ACTIONS, ActionMap
+from racekit.backends import BACKENDS, Backend
+from racekit.context import Snapshot, StepContext, snapshot
+from racekit.context import World
+from racekit.observations import OBSERVATIONS
+from racekit.rewards import REWARDS
+from racekit.spec import ExperimentSpec, RandomStart
+from racekit.terminations import TERMINATIONS
+from racekit.tracks import TRACKS, Track
+
+
+def build_track(spec: ExperimentSpec) -> Track:
+    """The spec's track."""
+    return TRACKS.get(spec.track.type).factory(spec.track.params)
+
+
+@dataclass
+class StepResult:
+    """One step of N cars.
+
+    Args:
+        obs: ``(N, obs_dim)`` float32.
+        reward: ``(N,)``.
+        terminated: ``(N,)`` bool (failure or success).
+        truncated: ``(N,)`` bool (out of time).
+        reason: ``(N,)`` name of the termination that ended each episode, "" where none did.
+        lap_time: ``(N,)`` seconds to drive the target distance, NaN where not reached this step.
+        completion: ``(N,)`` share of a full lap driven this episode.
+    """
+
+    obs: np.ndarray
+    reward: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    reason: np.ndarray
+    lap_time: np.ndarray
+    completion: np.ndarray
+
+
+class RaceCore:
+    """N cars racing on one track.
+
+    Args:
+        spec: the validated experiment.
+        n: number of cars.
+        seed: seed of the start randomisation and sensor noise.
+        track: a prebuilt track (saves rebuilding it for several cores); default: built from ``spec``.
+    """
+
+    def __init__(self, spec: ExperimentSpec, n: int = 1, seed: int | None = None, track: Track | None = None) -> None:
+        self.spec = spec
+        self.n = n
+        self.track = track if track is not None else build_track(spec)
+        self.vehicle = spec.vehicle
+        self.dt = 1.0 / spec.env.action_hz
+        self.world = World(self.track, self.vehicle, self.dt)
+        self.backend: Backend = BACKENDS.get(spec.backend.type).factory(spec.backend.params, self.track, self.vehicle, n)
+        self.observers = [OBSERVATIONS.get(c.type).factory(c.params, self.world) for c in spec.observation.values()]
+        self.action_map: ActionMap = ACTIONS.get(spec.action.type).factory(spec.action.params, self.world, n)
+        self.rewards = [REWARDS.get(c.type).factory(c.params, self.world) for c in spec.reward.values()]
+        self.terminations = [
+            (name, TERMINATIONS.get(c.type).factory(c.params, self.world)) for name, c in spec.termination.items()
+        ]
+        low = np.concatenate([o.low for o in self.observers])
+        high = np.concatenate([o.high for o in self.observers])
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = self.action_map.space
+        self.rng = np.random.default_rng(seed)
+        first = spec.curriculum.stages[0]
+        self.set_stage(first.fraction, first.increment, first.final_fraction, spec.curriculum.random_start)
+        self.learning_starts = spec.curriculum.learning_starts
+        self.total_steps = 0
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.elapsed = np.zeros(n)
+        self.target_distance = np.full(n, self.fraction * self.track.length)
+        self.snap: Snapshot | None = None
+
+    # -- stage -------------------------------------------------------------------------------------------------
+
+    def set_stage(
+        self, fraction: float, increment: float = 0.0, final_fraction: float = 1.0, random_start: RandomStart | None = None
+    ) -> None:
+        """Episodes from now on end successfully after ``fraction`` of a lap, starting as ``random_start`` says
+        (None: at the start line, on the centre line, heading along it)."""
+        self.fraction = fraction
+        self.increment = increment
+        self.final_fraction = max(final_fraction, fraction)
+        self.random_start = random_start if random_start is not None else RandomStart(enabled=False)
+
+    # -- reset -------------------------------------------------------------------------------------------------
+
+    def reset(self, index: np.ndarray | None = None, seed: int | None = None) -> np.ndarray:
+        """Start new episodes for cars ``index`` (all when None); return the whole batch's observations."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        idx = np.arange(self.n) if index is None else np.asarray(index)
+        if idx.size:
+            self._place(idx)
+        return self._observe(self._context(np.zeros((self.n, *self.action_shape)), np.zeros(self.n)))
+
+    @property
+    def action_shape(self) -> tuple[int, ...]:
+        return self.action_space.shape or ()
+
+    def _place(self, idx: np.ndarray) -> None:
+        track, rs, k = self.track, self.random_start, idx.size
+        if rs.enabled:
+            s0 = self.rng.uniform(0.0, track.length, k)
+            w_left, w_right = track.widths_at(s0)
+            margin = 0.5 * self.vehicle.width_m
+            d0 = self.rng.uniform(
+                -np.minimum(rs.lateral_m, np.maximum(w_right - margin, 0.0)),
+                np.minimum(rs.lateral_m, np.maximum(w_left - margin, 0.0)),
+            )
+            dpsi = np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
+        else:
+            s0, d0, dpsi = np.zeros(k), np.zeros(k), np.zeros(k)
+        heading = track.heading_at(s0)
+        xy = track.point_at(s0) + d0[:, None] * np.stack([-np.sin(heading), np.cos(heading)], axis=1)
+        self.backend.place(idx, xy[:, 0], xy[:, 1], heading + dpsi, np.full(k, rs.speed_mps))
+        self.action_map.reset(idx)
+        self.steps[idx] = 0
+        self.elapsed[idx] = 0.0
+        self.target_distance[idx] = self.fraction * track.length
+        fresh = snapshot(track, self.backend.state.take(idx), hint=None)
+        if self.snap is None:
+            self.snap = snapshot(track, self.backend.state, hint=None)
+        self.snap.put(idx, fresh)
+        self._update_grade(idx)
+
+    def _update_grade(self, idx: np.ndarray | slice) -> None:
+        """Backends without elevation of their own read the road grade under each car (signed by direction)."""
+        assert self.snap is not None
+        st, snap = self.backend.state, self.snap
+        if self.track.has_elevation:
+            st.pitch[idx] = self.track.grade_at(snap.s[idx]) * np.cos(snap.heading_error[idx])
+            st.z[idx] = self.track.elevation_at(snap.s[idx])
+
+    # -- step --------------------------------------------------------------------------------------------------
+
+    def _context(self, actions: np.ndarray, steer_rate: np.ndarray, before: Snapshot | None = None) -> StepContext:
+        assert self.snap is not None
+        return StepContext(
+            track=self.track,
+            state=self.backend.state,
+            before=before if before is not None else self.snap,
+            after=self.snap,
+            action=actions,
+            steer_rate=steer_rate,
+            dt=self.dt,
+            steps=self.steps,
+            elapsed=self.elapsed,
+            target_distance=self.target_distance,
+            rng=self.rng,
+        )
+
+    def _observe(self, ctx: StepContext) -> np.ndarray:
+        return np.concatenate([o(ctx) for o in self.observers], axis=1)
+
+    def step(self, actions: np.ndarray) -> StepResult:
+        """Advance every car by one action period."""
+        assert self.snap is not None, "call reset() first"
+        before = self.snap
+        controls, steer_rate = self.action_map.controls(actions)
+        self.backend.advance(controls, self.dt)
+        self.steps += 1
+        self.elapsed += self.dt
+        self.total_steps += self.n
+        self.snap = snapshot(self.track, self.backend.state, hint=before.index, previous=before)
+        self._update_grade(slice(None))
+        ctx = self._context(np.asarray(actions), steer_rate, before=before)
+
+        reason = np.full(self.n, "", dtype=object)
+        penalty = np.zeros(self.n)
+        failed = np.zeros(self.n, dtype=bool)
+        success = np.zeros(self.n, dtype=bool)
+        timed_out = np.zeros(self.n, dtype=bool)
+        for name, term in self.terminations:
+            fired = term(ctx) & (reason == "")
+            ctx.terminated_by[name] = fired
+            reason[fired] = name
+            penalty[fired] += term.penalty
+            {"failure": failed, "success": success, "truncation": timed_out}[term.kind][fired] = True
+        ctx.failed, ctx.truncated = failed, timed_out
+        reward = penalty + sum((term(ctx) for term in self.rewards), np.zeros(self.n))
+
+        lap_time = np.full(self.n, np.nan)
+        if success.any():
+            # Interpolate within the step, so lap times are not quantised to the action period.
+            gained = np.maximum(self.snap.distance - before.distance, 1e-9)
+            over = np.clip((self.snap.distance - self.target_distance) / gained, 0.0, 1.0)
+            lap_time[success] = (self.elapsed - over * self.dt)[success]
+            if self.increment > 0.0 and self.total_steps > self.learning_starts:
+                self.fraction = min(self.fraction + self.increment, self.final_fraction)
+        completion = self.snap.distance / self.track.length
+        return StepResult(
+            obs=self._observe(ctx),
+            reward=reward,
+            terminated=failed | success,
+            truncated=timed_out & ~(failed | success),
+            reason=reason,
+            lap_time=lap_time,
+            completion=completion,
+        )

@@ -1,0 +1,106 @@
+"""RaceEnv: one car as a gymnasium environment."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import gymnasium as gym
+
+from racekit.envs.core import RaceCore
+from racekit.spec import ExperimentSpec
+
+
+class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
+    """A car racing on a track, composed from racekit's config groups.
+
+    ## Description
+    One car (a batch of one of :class:`~racekit.envs.core.RaceCore`) on the configured track, simulated by the
+    configured backend (the built-in 2D dynamic single-track model by default). The episode's task is to drive a
+    share of a lap (the curriculum's fraction) as fast as the reward makes worthwhile.
+
+    ## Action Space
+    Set by the ``action`` group. ``throttle_steer_rate`` (the thesis): ``Box(-1, 1, (2,))``, throttle (negative =
+    brake) and steering rate (x ``steer_rate_per_step`` per step). ``throttle_steer``: throttle and steering angle.
+
+    ## Observation Space
+    A ``Box`` concatenating the ``observation`` group's components in config order; ``racekit list observation``
+    shows them. The thesis's: heading error, elevation angle, speed, electrics (RPM, gear, throttle, brake,
+    steering, wheel speed), 31 LiDAR rays over 270 degrees, speed along the centre line.
+
+    ## Rewards
+    The weighted sum of the ``reward`` group's terms plus the penalty of the termination that ended the episode.
+
+    ## Starting State
+    Training: anywhere on the centre line with lateral and heading offsets (``curriculum.random_start``).
+    :meth:`set_stage` with ``random_start=None``: at the start line, centred, heading along the track.
+
+    ## Episode End
+    The ``termination`` group: off road, wrong way, damage (terminated, failure), the lap fraction driven
+    (terminated, success), out of time (truncated).
+
+    ## Arguments
+    - ``spec``: a validated :class:`~racekit.spec.ExperimentSpec`; or
+    - ``overrides``: Hydra overrides, composed from the same config groups as ``racekit train``
+      (``gymnasium.make("racekit/Race-v0", overrides=["track=oval"])``).
+    - ``seed``: seed for start randomisation and sensor noise (also settable through ``reset(seed=...)``).
+    - ``render_mode``: None (rendering arrives with the figures).
+
+    ## Version History
+    - v0: first version.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(
+        self,
+        spec: ExperimentSpec | None = None,
+        overrides: list[str] | None = None,
+        seed: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if spec is None:
+            from racekit.config import load_spec
+
+            spec = load_spec(overrides or [])
+        self.experiment = spec
+        self.core = RaceCore(spec, n=1, seed=seed if seed is not None else spec.seed)
+        self.observation_space = self.core.observation_space
+        self.action_space = self.core.action_space
+        self.render_mode = render_mode
+
+    @property
+    def track(self) -> Any:
+        return self.core.track
+
+    def set_stage(self, fraction: float, increment: float = 0.0, final_fraction: float = 1.0, random_start: Any = None) -> None:
+        """See :meth:`RaceCore.set_stage`; takes effect at the next reset."""
+        self.core.set_stage(fraction, increment, final_fraction, random_start)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        obs = self.core.reset(seed=seed)
+        return obs[0], self._info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        result = self.core.step(np.asarray(action)[None])
+        info = self._info()
+        if result.reason[0]:
+            info["termination"] = result.reason[0]
+        if not np.isnan(result.lap_time[0]):
+            info["lap_time"] = float(result.lap_time[0])
+        return result.obs[0], float(result.reward[0]), bool(result.terminated[0]), bool(result.truncated[0]), info
+
+    def _info(self) -> dict[str, Any]:
+        snap, st = self.core.snap, self.core.backend.state
+        assert snap is not None
+        return {
+            "x": float(snap.x[0]),
+            "y": float(snap.y[0]),
+            "s": float(snap.s[0]),
+            "speed": float(snap.speed[0]),
+            "distance": float(snap.distance[0]),
+            "completion": float(snap.distance[0] / self.core.track.length),
+            "elapsed": float(self.core.elapsed[0]),
+            "gear": int(st.gear[0]),
+        }

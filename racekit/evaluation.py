@@ -1,0 +1,129 @@
+"""Evaluation: whole laps from the start line, ``eval/summary.json``, trajectories and the path figure."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from racekit.envs.race_env import RaceEnv
+from racekit.spec import ExperimentSpec
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+TRAJECTORY_FIELDS = ["episode", "t", "x", "y", "s", "speed", "completion", "gear"]
+
+
+def run_episodes(spec: ExperimentSpec, policy: Policy, episodes: int, seed: int | None = None) -> list[dict[str, Any]]:
+    """Drive ``episodes`` full laps from the start line with ``policy``; one record per episode with its trajectory."""
+    env = RaceEnv(spec, seed=seed if seed is not None else spec.seed)
+    env.set_stage(1.0, random_start=None)
+    records = []
+    for episode in range(episodes):
+        obs, info = env.reset(seed=(seed if seed is not None else spec.seed) + episode)
+        rows = [[episode, 0.0, info["x"], info["y"], info["s"], info["speed"], 0.0, info["gear"]]]
+        done, ret = False, 0.0
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(policy(obs))
+            ret += reward
+            done = terminated or truncated
+            rows.append([
+                episode, info["elapsed"], info["x"], info["y"], info["s"], info["speed"], info["completion"], info["gear"]
+            ])
+        lap = info.get("lap_time")
+        records.append({
+            "episode": episode,
+            "completion": float(min(max(info["completion"], 0.0), 1.0)),
+            "lap_time_s": lap,
+            "termination": info.get("termination", "truncated" if truncated else ""),
+            "return": ret,
+            "steps": len(rows) - 1,
+            "trajectory": rows,
+        })
+    return records
+
+
+def summarize(spec: ExperimentSpec, records: list[dict[str, Any]]) -> dict[str, Any]:
+    """The ``eval/summary.json`` contract: completion, laps, lap times, the physical limit and ratio, what ran."""
+    laps = [r["lap_time_s"] for r in records if r["lap_time_s"] is not None]
+    best = min(laps) if laps else None
+    t_ref = None  # the physical limit (racekit optimal) fills this once computed for this car and track
+    return {
+        "episodes": len(records),
+        "completion": float(np.mean([r["completion"] for r in records])),
+        "laps_completed": len(laps),
+        "lap_time_s": {"best": best, "mean": float(np.mean(laps))} if laps else None,
+        "t_ref_s": t_ref,
+        "ratio": (best / t_ref) if (best is not None and t_ref) else None,
+        "track": spec.track.type if spec.track.type not in ("deepracer", "tum") else _track_name(spec),
+        "track_length_m": None,
+        "vehicle": spec.vehicle.name,
+        "backend": spec.backend.type,
+        "per_episode": [{k: v for k, v in r.items() if k != "trajectory"} for r in records],
+    }
+
+
+def _track_name(spec: ExperimentSpec) -> str:
+    params = spec.track.params
+    return str(getattr(params, "route", None) or getattr(params, "circuit", None) or spec.track.type)
+
+
+def write_evaluation(spec: ExperimentSpec, records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
+    """Write summary.json, trajectories.csv and path.png into ``out``; return the summary."""
+    from racekit.envs.core import build_track
+    from racekit.figures import plot_path
+
+    out.mkdir(parents=True, exist_ok=True)
+    track = build_track(spec)
+    summary = summarize(spec, records)
+    summary["track_length_m"] = round(track.length, 3)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    with open(out / "trajectories.csv", "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(TRAJECTORY_FIELDS)
+        for r in records:
+            writer.writerows(r["trajectory"])
+    plot_path(track, records, out / "path.png", title=_title(summary))
+    return summary
+
+
+def _title(summary: dict[str, Any]) -> str:
+    lap = summary["lap_time_s"]
+    lap_text = f"best lap {lap['best']:.2f} s" if lap else f"no lap (completion {summary['completion']:.0%})"
+    return f"{summary['vehicle']} on {summary['track']} ({summary['backend']}): {lap_text}"
+
+
+def evaluate_model(spec: ExperimentSpec, model: Any, out: Path, episodes: int | None = None) -> dict[str, Any]:
+    """Evaluate an SB3 model on whole laps and write the results to ``out``."""
+    deterministic = spec.eval.deterministic
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        action, _ = model.predict(obs, deterministic=deterministic)
+        return np.asarray(action)
+
+    records = run_episodes(spec, policy, episodes or spec.eval.episodes)
+    return write_evaluation(spec, records, out)
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """The lines ``racekit train`` and ``racekit evaluate`` end with."""
+    lap = summary["lap_time_s"]
+    lines = [
+        f"track {summary['track']} ({summary.get('track_length_m')} m), vehicle {summary['vehicle']}, "
+        f"backend {summary['backend']}",
+        f"episodes {summary['episodes']}: completion {summary['completion']:.1%}, "
+        f"laps completed {summary['laps_completed']}",
+    ]
+    if lap:
+        lines.append(f"lap time: best {lap['best']:.2f} s, mean {lap['mean']:.2f} s")
+    else:
+        lines.append("lap time: no lap completed")
+    if summary.get("t_ref_s"):
+        lines.append(f"physical limit t_ref {summary['t_ref_s']:.2f} s, ratio {summary['ratio']:.3f}")
+    else:
+        lines.append("physical limit: not computed for this car and track yet (t_ref_s: null)")
+    return "\n".join(lines)

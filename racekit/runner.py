@@ -1,0 +1,213 @@
+"""The runner: build, train stage by stage, checkpoint, evaluate. One straight function, top to bottom.
+
+Stages run in order, each continuing from the previous stage's model (the thesis's curriculum). A stage's final
+model is ``models/stage_<i>.zip``; resumable checkpoints are written every ``checkpoint.every_steps`` and when
+interrupted. ``resume=RUN_DIR`` skips finished stages and continues the one in progress from its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import VecMonitor
+
+from racekit.algos import ALGOS, AlgoEntry
+from racekit.checkpoints import Progress, atomic_write, remove_stale, stage_model, stage_replay
+from racekit.envs.vec_env import RaceVecEnv
+from racekit.errors import CheckpointError
+from racekit.spec import ExperimentSpec
+
+EPISODE_FIELDS = ["stage", "step", "fraction", "reward", "length", "completion", "lap_time", "termination"]
+
+
+class EpisodeLog(BaseCallback):
+    """Appends one CSV row per finished training episode (reward, length, completion, lap time, why it ended)."""
+
+    def __init__(self, path: Path, stage: int, get_fraction: Any) -> None:
+        super().__init__()
+        self.path, self.stage, self.get_fraction = path, stage, get_fraction
+        self.returns: np.ndarray | None = None
+        self.lengths: np.ndarray | None = None
+
+    def _on_training_start(self) -> None:
+        n = self.training_env.num_envs
+        self.returns, self.lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
+        new = not self.path.exists()
+        self.handle = open(self.path, "a", newline="")
+        self.writer = csv.writer(self.handle)
+        if new:
+            self.writer.writerow(EPISODE_FIELDS)
+
+    def _on_step(self) -> bool:
+        assert self.returns is not None and self.lengths is not None
+        self.returns += self.locals["rewards"]
+        self.lengths += 1
+        for i in np.flatnonzero(self.locals["dones"]):
+            info = self.locals["infos"][i]
+            lap = info.get("lap_time")
+            self.writer.writerow([
+                self.stage, self.num_timesteps, f"{self.get_fraction():.4f}", f"{self.returns[i]:.4f}",
+                int(self.lengths[i]), f"{info.get('completion', float('nan')):.4f}",
+                "" if lap is None else f"{lap:.3f}", info.get("termination", ""),
+            ])
+            self.returns[i], self.lengths[i] = 0.0, 0
+        return True
+
+    def _on_training_end(self) -> None:
+        self.handle.close()
+
+
+class Checkpointer(BaseCallback):
+    """Saves a resumable checkpoint every ``every`` env steps and stops the stage at its step budget."""
+
+    def __init__(self, save: Any, every: int, stage_start: int, stage_steps: int) -> None:
+        super().__init__()
+        self.save, self.every = save, every
+        self.stage_start, self.stage_steps = stage_start, stage_steps
+        self.last = stage_start
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps - self.last >= self.every:
+            self.last = self.num_timesteps
+            self.save()
+        return True
+
+
+def _make_model(spec: ExperimentSpec, entry: AlgoEntry, env: Any, total_steps: int) -> BaseAlgorithm:
+    n_actions = int(np.prod(env.action_space.shape or (1,)))
+    kwargs = entry.kwargs(spec.algo.params, n_actions, total_steps)
+    return entry.cls(spec.algo.params.policy, env, seed=spec.seed, device=spec.device, **kwargs)
+
+
+def _load_model(entry: AlgoEntry, path: Path, env: Any, device: str) -> BaseAlgorithm:
+    try:
+        return entry.cls.load(path, env=env, device=device)
+    except Exception as exc:
+        raise CheckpointError(f"{path}: cannot load the model ({type(exc).__name__}: {exc})") from None
+
+
+def train(spec: ExperimentSpec, run_dir: Path) -> dict[str, Any]:
+    """Train ``spec`` in ``run_dir`` (resuming whatever is there), evaluate, and return the summary."""
+    from racekit.evaluation import evaluate_model
+
+    torch.set_num_threads(max(1, min(torch.get_num_threads(), 2)))
+    models, logs = run_dir / "models", run_dir / "logs"
+    models.mkdir(parents=True, exist_ok=True)
+    logs.mkdir(parents=True, exist_ok=True)
+    progress = Progress.load(models)
+    if progress.total_steps or progress.completed_stages:
+        progress.resumed += 1
+        print(f"racekit: resuming {run_dir} at stage {progress.stage}, {progress.total_steps} steps done")
+
+    # -- build -------------------------------------------------------------------------------------------------
+    stages = spec.curriculum.stages
+    stage_steps = spec.curriculum.scaled(spec.budget.steps)
+    total_steps = sum(stage_steps)
+    entry: AlgoEntry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
+    raw_env = RaceVecEnv(spec, spec.n_envs, seed=spec.seed)
+    env = VecMonitor(raw_env)
+    model: BaseAlgorithm | None = None
+
+    def save_checkpoint(stage: int) -> None:
+        """Model, then replay buffer, then the record naming them: a crash at any point leaves a usable record."""
+        assert model is not None
+        steps = model.num_timesteps
+        name = f"ckpt_{steps}.zip"
+        atomic_write(models / name, lambda tmp: model.save(tmp), suffix=".zip")
+        replay = None
+        if entry.off_policy:
+            replay = f"ckpt_{steps}_replay_buffer.pkl"
+            atomic_write(models / replay, lambda tmp: model.save_replay_buffer(tmp), suffix=".pkl")  # type: ignore[attr-defined]
+        progress.stage, progress.total_steps = stage, steps
+        progress.stage_steps = steps - stage_begin
+        progress.checkpoint, progress.replay_buffer = name, replay
+        progress.fraction = raw_env.core.fraction
+        progress.save(models)
+        remove_stale(models, {name, replay or ""})
+
+    # -- train, stage by stage ---------------------------------------------------------------------------------
+    stage_begin = 0
+    started = time.time()
+    for i, (stage, steps) in enumerate(zip(stages, stage_steps, strict=True)):
+        if i in progress.completed_stages:
+            continue
+        fraction = progress.fraction if (progress.stage == i and progress.fraction is not None) else stage.fraction
+        raw_env.set_stage(fraction, stage.increment, stage.final_fraction, spec.curriculum.random_start)
+        done_in_stage = progress.stage_steps if progress.stage == i else 0
+        if model is None:
+            if progress.stage == i and progress.checkpoint:
+                model = _load_model(entry, models / progress.checkpoint, env, spec.device)
+                if progress.replay_buffer:
+                    model.load_replay_buffer(models / progress.replay_buffer)  # type: ignore[attr-defined]
+            elif i > 0:
+                model = _load_model(entry, stage_model(models, i - 1), env, spec.device)
+                if entry.off_policy and stage_replay(models, i - 1).exists():
+                    model.load_replay_buffer(stage_replay(models, i - 1))  # type: ignore[attr-defined]
+            else:
+                model = _make_model(spec, entry, env, total_steps)
+        stage_begin = model.num_timesteps - done_in_stage
+        remaining = steps - done_in_stage
+        print(
+            f"racekit: stage {i + 1}/{len(stages)}: {fraction:.0%} of {spec.track.type} track, "
+            f"{remaining} steps{' (resumed)' if done_in_stage else ''}",
+            flush=True,
+        )
+        if remaining > 0:
+            formats = [f for f, on in (("csv", spec.log.csv), ("tensorboard", spec.log.tensorboard)) if on]
+            suffix = f"_resumed{progress.resumed}" if progress.resumed else ""
+            model.set_logger(configure(str(logs / f"stage_{i}{suffix}"), formats))
+            model._last_obs = None  # type: ignore[assignment]  # start fresh episodes at the new stage's fraction
+            callbacks = CallbackList([
+                EpisodeLog(logs / "episodes.csv", i, lambda: raw_env.core.fraction),
+                Checkpointer(lambda i=i: save_checkpoint(i), spec.checkpoint.every_steps, model.num_timesteps, steps),
+            ])
+            try:
+                model.learn(
+                    total_timesteps=remaining,
+                    callback=callbacks,
+                    reset_num_timesteps=False,
+                    progress_bar=spec.log.progress_bar and sys.stderr.isatty(),
+                )
+            except KeyboardInterrupt:
+                save_checkpoint(i)
+                print(f"\nracekit: interrupted; checkpoint saved. Resume with: racekit train resume={run_dir}")
+                raise
+        # The stage's model and buffer, then the record that it is done.
+        atomic_write(stage_model(models, i), lambda tmp: model.save(tmp), suffix=".zip")
+        if entry.off_policy:
+            atomic_write(stage_replay(models, i), lambda tmp: model.save_replay_buffer(tmp), suffix=".pkl")  # type: ignore[attr-defined]
+        progress.completed_stages.append(i)
+        progress.stage, progress.stage_steps, progress.fraction = i + 1, 0, None
+        progress.total_steps, progress.checkpoint, progress.replay_buffer = model.num_timesteps, None, None
+        progress.save(models)
+        remove_stale(models, set())
+
+    if model is None:  # every stage was already done: the run is being re-evaluated
+        model = _load_model(entry, stage_model(models, len(stages) - 1), env, spec.device)
+    atomic_write(models / "final.zip", lambda tmp: model.save(tmp), suffix=".zip")
+    progress.finished = True
+    progress.save(models)
+    train_seconds = time.time() - started
+
+    # -- evaluate ----------------------------------------------------------------------------------------------
+    summary = evaluate_model(spec, model, run_dir / "eval")
+    summary["train"] = {"steps": int(model.num_timesteps), "wall_time_s": round(train_seconds, 1), "stages": len(stages)}
+    (run_dir / "eval" / "summary.json").write_text(json.dumps(summary, indent=2))
+    try:
+        from racekit.figures import plot_training
+
+        plot_training(logs / "episodes.csv", run_dir / "figures" / "episode_reward.png")
+    except FileNotFoundError:
+        pass
+    env.close()
+    return summary

@@ -1,0 +1,174 @@
+"""A batched 2D LiDAR: rays from each car against the track's edge segments.
+
+The edges are bucketed once per track into a uniform grid; each ray walks the grid cells it crosses
+(Amanatides-Woo traversal) and tests only the segments in them, stopping at the first cell that cannot hold a
+nearer hit. Cost grows with the distance to the first hit, not with the number of edge segments, so a
+5 km circuit costs about as much as an oval. Cars and rays run in one compiled loop, no Python per ray.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+class LidarGrid:
+    """Edge segments bucketed into square cells.
+
+    Args:
+        segments: ``(M, 4)`` rows ``[x0, y0, x1, y1]``.
+        cell_size: cell side, m; default: about four mean segment lengths.
+    """
+
+    def __init__(self, segments: np.ndarray, cell_size: float | None = None) -> None:
+        segments = np.ascontiguousarray(segments, dtype=np.float64)
+        lengths = np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1])
+        if cell_size is None:
+            cell_size = max(4.0 * float(np.mean(lengths)), 1e-3)
+        lo = np.minimum(segments[:, :2], segments[:, 2:]).min(axis=0) - cell_size
+        hi = np.maximum(segments[:, :2], segments[:, 2:]).max(axis=0) + cell_size
+        shape = np.ceil((hi - lo) / cell_size).astype(np.int64)
+        self.segments = segments
+        self.origin = lo
+        self.cell_size = float(cell_size)
+        self.nx, self.ny = int(shape[0]), int(shape[1])
+        self.cell_start, self.cell_items = _bucket(segments, lo, self.cell_size, self.nx, self.ny)
+
+
+def _bucket(
+    segments: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """CSR lists of the segments whose bounding box touches each cell (conservative: never misses a hit)."""
+    lo = np.floor((np.minimum(segments[:, :2], segments[:, 2:]) - origin) / cell).astype(np.int64)
+    hi = np.floor((np.maximum(segments[:, :2], segments[:, 2:]) - origin) / cell).astype(np.int64)
+    cells: list[np.ndarray] = []
+    items: list[np.ndarray] = []
+    for seg, ((x0, y0), (x1, y1)) in enumerate(zip(lo, hi, strict=True)):
+        gx, gy = np.meshgrid(np.arange(x0, x1 + 1), np.arange(y0, y1 + 1), indexing="ij")
+        ids = (gx * ny + gy).ravel()
+        cells.append(ids)
+        items.append(np.full(ids.shape, seg, dtype=np.int64))
+    cell_ids = np.concatenate(cells)
+    seg_ids = np.concatenate(items)
+    order = np.argsort(cell_ids, kind="stable")
+    counts = np.bincount(cell_ids, minlength=nx * ny)
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    np.cumsum(counts, out=start[1:])
+    return start, seg_ids[order]
+
+
+def cast_rays(
+    grid: LidarGrid, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, angles: np.ndarray, max_range: float
+) -> np.ndarray:
+    """Distance to the first edge along each ray, ``max_range`` where nothing is hit.
+
+    Args:
+        grid: the track's bucketed edges.
+        x, y, yaw: ``(N,)`` ray origins and headings (rad).
+        angles: ``(R,)`` ray angles relative to the heading, rad.
+        max_range: m.
+
+    Returns:
+        ``(N, R)`` float32 distances.
+    """
+    out = np.empty((x.shape[0], angles.shape[0]), dtype=np.float32)
+    _cast(
+        grid.segments, grid.cell_start, grid.cell_items, grid.origin[0], grid.origin[1], grid.cell_size,
+        grid.nx, grid.ny, np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
+        np.ascontiguousarray(yaw, dtype=np.float64), np.ascontiguousarray(angles, dtype=np.float64),
+        float(max_range), out,
+    )
+    return out
+
+
+@numba.njit(cache=True)
+def _cast(
+    seg: np.ndarray, start: np.ndarray, items: np.ndarray, gx0: float, gy0: float, cell: float, nx: int, ny: int,
+    xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, angles: np.ndarray, max_range: float, out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    big = 1e300
+    for i in range(xs.shape[0]):
+        ox = xs[i]
+        oy = ys[i]
+        for j in range(angles.shape[0]):
+            a = yaws[i] + angles[j]
+            dx = math.cos(a)
+            dy = math.sin(a)
+            best = max_range
+            # Enter the grid (the origin may lie outside it when a car is far off the road).
+            lx = (ox - gx0) / cell
+            ly = (oy - gy0) / cell
+            t0 = 0.0
+            if lx < 0.0 or ly < 0.0 or lx >= nx or ly >= ny:
+                t_lo = 0.0
+                t_hi = big
+                if dx != 0.0:
+                    ta = (0.0 - lx) / dx
+                    tb = (nx - lx) / dx
+                    t_lo = max(t_lo, min(ta, tb))
+                    t_hi = min(t_hi, max(ta, tb))
+                elif lx < 0.0 or lx >= nx:
+                    t_hi = -1.0
+                if dy != 0.0:
+                    ta = (0.0 - ly) / dy
+                    tb = (ny - ly) / dy
+                    t_lo = max(t_lo, min(ta, tb))
+                    t_hi = min(t_hi, max(ta, tb))
+                elif ly < 0.0 or ly >= ny:
+                    t_hi = -1.0
+                if t_hi < t_lo or t_lo * cell > max_range:
+                    out[i, j] = best
+                    continue
+                t0 = t_lo + 1e-9
+            cx = int(math.floor(lx + dx * t0))
+            cy = int(math.floor(ly + dy * t0))
+            cx = min(max(cx, 0), nx - 1)
+            cy = min(max(cy, 0), ny - 1)
+            step_x = 1 if dx > 0.0 else -1
+            step_y = 1 if dy > 0.0 else -1
+            # Ray parameter (in metres) where it crosses the next vertical / horizontal cell boundary.
+            if dx != 0.0:
+                next_x = gx0 + (cx + (1 if dx > 0.0 else 0)) * cell
+                t_max_x = (next_x - ox) / dx
+                t_delta_x = cell / abs(dx)
+            else:
+                t_max_x = big
+                t_delta_x = big
+            if dy != 0.0:
+                next_y = gy0 + (cy + (1 if dy > 0.0 else 0)) * cell
+                t_max_y = (next_y - oy) / dy
+                t_delta_y = cell / abs(dy)
+            else:
+                t_max_y = big
+                t_delta_y = big
+            while True:
+                c = cx * ny + cy
+                for k in range(start[c], start[c + 1]):
+                    s = items[k]
+                    ex = seg[s, 2] - seg[s, 0]
+                    ey = seg[s, 3] - seg[s, 1]
+                    denom = dx * ey - dy * ex
+                    if denom == 0.0:
+                        continue
+                    qx = seg[s, 0] - ox
+                    qy = seg[s, 1] - oy
+                    t = (qx * ey - qy * ex) / denom
+                    u = (qx * dy - qy * dx) / denom
+                    if t >= 0.0 and t < best and u >= 0.0 and u <= 1.0:
+                        best = t
+                t_exit = min(t_max_x, t_max_y)
+                if best <= t_exit or t_exit > max_range:
+                    break
+                if t_max_x < t_max_y:
+                    cx += step_x
+                    t_max_x += t_delta_x
+                    if cx < 0 or cx >= nx:
+                        break
+                else:
+                    cy += step_y
+                    t_max_y += t_delta_y
+                    if cy < 0 or cy >= ny:
+                        break
+            out[i, j] = best

@@ -1,0 +1,270 @@
+"""Validation of the composed config, before anything is built.
+
+Hydra composes; this module checks. Every section is a pydantic model with ``extra="forbid"``, and every
+component section (``{type: name, ...}``) is checked against the parameter model its registry entry declares.
+A failure becomes one :class:`~racekit.errors.ConfigError` that names each bad key by its dotted path and says
+what is allowed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, Literal, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from racekit.errors import ConfigError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+def _describe(error: Any, prefix: str) -> str:
+    loc = ".".join(str(part) for part in (prefix, *error["loc"]) if part != "")
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        return f"{loc}: unknown key"
+    if kind == "missing":
+        return f"{loc}: missing (required)"
+    given = error.get("input")
+    shown = repr(given) if not isinstance(given, (dict, list)) or len(repr(given)) < 60 else type(given).__name__
+    return f"{loc}: {error['msg']} (got {shown})"
+
+
+def format_validation_error(exc: ValidationError, prefix: str = "", allowed: list[str] | None = None) -> str:
+    """One line per problem, each starting with the dotted key."""
+    lines = [_describe(err, prefix) for err in exc.errors()]
+    if allowed and any("unknown key" in line for line in lines):
+        lines.append(f"  allowed keys at {prefix or 'top level'}: {', '.join(sorted(allowed))}")
+    return "\n".join(lines)
+
+
+def validate_params(model: type[M], values: dict[str, Any], key: str = "") -> M:
+    """Validate ``values`` against ``model``; raise :class:`ConfigError` naming ``key.<field>`` on failure."""
+    try:
+        return model.model_validate(values)
+    except ValidationError as exc:
+        raise ConfigError(
+            "invalid config:\n" + format_validation_error(exc, key, allowed=list(model.model_fields))
+        ) from None
+
+
+# --------------------------------------------------------------------------------------------------------------
+# The experiment: every section of the composed config.
+# --------------------------------------------------------------------------------------------------------------
+
+
+class Section(BaseModel):
+    """Base of the structural sections: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Budget(Section):
+    """Args:
+    steps: cap on the run's total env steps; the curriculum's stages are scaled in proportion (None: as
+        configured)."""
+
+    steps: int | None = Field(None, ge=1)
+
+
+class EnvSettings(Section):
+    """Args:
+    action_hz: actions per second (thesis 5, DeepRacer 15); the backend's internal step is separate."""
+
+    action_hz: float = Field(5.0, gt=0.0, le=1000.0)
+
+
+class RandomStart(Section):
+    """Where training episodes start.
+
+    Args:
+        enabled: anywhere on the centre line (uniform); off: at the start line.
+        lateral_m: uniform lateral offset up to this, m (clipped to keep the car on the road).
+        heading_deg: uniform heading offset up to this, degrees.
+        speed_mps: initial forward speed, m/s.
+    """
+
+    enabled: bool = True
+    lateral_m: float = Field(2.5, ge=0.0)
+    heading_deg: float = Field(20.0, ge=0.0, le=90.0)
+    speed_mps: float = Field(0.0, ge=0.0)
+
+
+class Stage(Section):
+    """One curriculum stage.
+
+    Args:
+        fraction: share of a lap that completes an episode, 0-1.
+        steps: env steps to train in this stage.
+        increment: grow the fraction by this each time it is completed (the thesis's progressive mode).
+        final_fraction: the fraction stops growing here.
+    """
+
+    fraction: float = Field(gt=0.0, le=1.0)
+    steps: int = Field(ge=1)
+    increment: float = Field(0.0, ge=0.0, le=1.0)
+    final_fraction: float = Field(1.0, gt=0.0, le=1.0)
+
+
+class Curriculum(Section):
+    """Training stages, each starting from the previous stage's model.
+
+    Args:
+        stages: the stages, in order.
+        learning_starts: progressive increments only count after this many steps (thesis ``learn_starts``).
+        random_start: start randomisation for training episodes.
+    """
+
+    stages: list[Stage] = Field(min_length=1)
+    learning_starts: int = Field(100, ge=0)
+    random_start: RandomStart = RandomStart()
+
+    def scaled(self, budget: int | None) -> list[int]:
+        """Steps per stage after ``budget.steps``: proportional, at least one each, summing to the budget."""
+        steps = [s.steps for s in self.stages]
+        if budget is None:
+            return steps
+        total = sum(steps)
+        scaled = [max(1, int(budget * s / total)) for s in steps]
+        scaled[-1] = max(1, scaled[-1] + budget - sum(scaled))
+        return scaled
+
+
+class EvalSettings(Section):
+    """Evaluation at the end of training: laps of the whole track from the start line.
+
+    Args:
+        episodes: episodes to run.
+        deterministic: use the policy's mean action.
+    """
+
+    episodes: int = Field(1, ge=1)
+    deterministic: bool = True
+
+
+class CheckpointSettings(Section):
+    """Args:
+    every_steps: write a resumable checkpoint this often, env steps (and at the end of every stage)."""
+
+    every_steps: int = Field(10_000, ge=1)
+
+
+class LogSettings(Section):
+    """Args:
+    tensorboard: write TensorBoard event files.
+    csv: write SB3's progress.csv.
+    progress_bar: show a progress bar on the terminal."""
+
+    tensorboard: bool = True
+    csv: bool = True
+    progress_bar: bool = True
+
+
+class Component(BaseModel):
+    """A validated component section: its registry type name and validated parameters."""
+
+    model_config = ConfigDict(frozen=True, arbitrary_types_allowed=True)
+    type: str
+    params: Any
+
+
+class ExperimentSpec(Section):
+    """The validated experiment. Built by :func:`validate_config`, read by the env and the runner."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    name: str = "default"
+    seed: int = Field(42, ge=0)
+    n_envs: int = Field(1, ge=1, le=65536)
+    device: Literal["cpu", "cuda", "auto"] = "cpu"
+    resume: str | None = None
+    budget: Budget = Budget()
+    env: EnvSettings = EnvSettings()
+    curriculum: Curriculum
+    eval: EvalSettings = EvalSettings()
+    checkpoint: CheckpointSettings = CheckpointSettings()
+    log: LogSettings = LogSettings()
+    backend: Component
+    track: Component
+    vehicle: Any
+    observation: dict[str, Component]
+    action: Component
+    reward: dict[str, Component]
+    termination: dict[str, Component]
+    algo: Component
+
+
+_STRUCTURAL = {
+    "name", "seed", "n_envs", "device", "resume", "budget", "env", "curriculum", "eval", "checkpoint", "log",
+}
+
+
+def _registries() -> tuple[dict[str, Any], dict[str, Any]]:
+    from racekit.actions import ACTIONS
+    from racekit.algos import ALGOS
+    from racekit.backends import BACKENDS
+    from racekit.observations import OBSERVATIONS
+    from racekit.rewards import REWARDS
+    from racekit.terminations import TERMINATIONS
+    from racekit.tracks import TRACKS
+
+    single = {"backend": BACKENDS, "track": TRACKS, "action": ACTIONS, "algo": ALGOS}
+    mapped = {"observation": OBSERVATIONS, "reward": REWARDS, "termination": TERMINATIONS}
+    return single, mapped
+
+
+def _component(raw: Any, registry: Any, key: str, errors: list[str]) -> Component | None:
+    if not isinstance(raw, Mapping):
+        errors.append(f"{key}: expected a mapping with a 'type' key (got {raw!r})")
+        return None
+    values = dict(raw)
+    name = values.pop("type", None)
+    if name is None:
+        errors.append(f"{key}.type: missing. Choose one of: {', '.join(registry.names())}")
+        return None
+    if name not in registry:
+        errors.append(f"{key}.type: unknown {registry.family} '{name}'. Registered: {', '.join(registry.names())}")
+        return None
+    model = registry.get(name).params
+    try:
+        return Component(type=name, params=model.model_validate(values))
+    except ValidationError as exc:
+        errors.append(format_validation_error(exc, key, allowed=list(model.model_fields)))
+        return None
+
+
+def validate_config(cfg: Mapping[str, Any]) -> ExperimentSpec:
+    """Validate a composed, resolved config (a plain mapping); raise one :class:`ConfigError` listing every problem."""
+    from racekit.vehicles.params import VehicleParams
+
+    single, mapped = _registries()
+    errors: list[str] = []
+    known = _STRUCTURAL | set(single) | set(mapped) | {"vehicle"}
+    for key in cfg:
+        if key not in known:
+            errors.append(f"{key}: unknown top-level key. Allowed: {', '.join(sorted(known))}")
+    values: dict[str, Any] = {}
+    for key in _STRUCTURAL & set(cfg):
+        values[key] = cfg[key]
+    for key, registry in single.items():
+        if key not in cfg:
+            errors.append(f"{key}: missing section (choose an option with {key}=NAME)")
+            continue
+        values[key] = _component(cfg[key], registry, key, errors)
+    for key, registry in mapped.items():
+        section = cfg.get(key)
+        if not isinstance(section, Mapping) or not section:
+            errors.append(f"{key}: expected a non-empty mapping of named components (got {section!r})")
+            continue
+        values[key] = {name: _component(sub, registry, f"{key}.{name}", errors) for name, sub in section.items()}
+    try:
+        values["vehicle"] = VehicleParams.model_validate(cfg.get("vehicle"))
+    except ValidationError as exc:
+        errors.append(format_validation_error(exc, "vehicle", allowed=list(VehicleParams.model_fields)))
+    if "curriculum" not in cfg:
+        errors.append("curriculum: missing section (choose an option with curriculum=NAME)")
+    if errors:
+        raise ConfigError("invalid config:\n" + "\n".join(errors))
+    try:
+        return ExperimentSpec.model_validate(values)
+    except ValidationError as exc:
+        raise ConfigError("invalid config:\n" + format_validation_error(exc)) from None

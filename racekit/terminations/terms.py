@@ -1,0 +1,118 @@
+"""Terminations.
+
+Each termination is a batched condition on the step context with a kind: ``failure`` (the episode ends badly:
+off road, wrong way, damage), ``success`` (the lap fraction was driven) or ``truncation`` (out of time; gymnasium's
+``truncated``). When several fire on one step, the first in config order names the reason and only its penalty
+is added, as in the thesis's code.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from racekit.context import StepContext
+from racekit.context import World
+from racekit.registry import Params, Registry
+
+Kind = Literal["failure", "success", "truncation"]
+
+
+class Termination:
+    """A named episode-end condition.
+
+    Args:
+        kind: failure, success or truncation.
+        penalty: reward added on the step it fires.
+        fn: context -> ``(N,)`` bool.
+    """
+
+    def __init__(self, kind: Kind, penalty: float, fn: Callable[[StepContext], np.ndarray]) -> None:
+        self.kind = kind
+        self.penalty = penalty
+        self.fn = fn
+
+    def __call__(self, ctx: StepContext) -> np.ndarray:
+        return np.asarray(self.fn(ctx), dtype=bool)
+
+
+TERMINATIONS: Registry[Termination] = Registry("termination")
+
+
+class PenaltyParams(Params):
+    """Args:
+    penalty: reward added on the step this fires (thesis: -200)."""
+
+    penalty: float = -200.0
+
+
+@TERMINATIONS.register("off_road", PenaltyParams)
+def off_road(params: PenaltyParams, world: World) -> Termination:
+    """Failure: the car's reference point left the road polygon (thesis eq. 13)."""
+    return Termination("failure", params.penalty, lambda ctx: ~ctx.after.on_road)
+
+
+class WrongWayParams(PenaltyParams):
+    """Args:
+    speed_mps: ends when the speed along the centre line is below this (thesis: -5 m/s)."""
+
+    speed_mps: float = Field(-5.0, lt=0.0)
+
+
+@TERMINATIONS.register("wrong_way", WrongWayParams)
+def wrong_way(params: WrongWayParams, world: World) -> Termination:
+    """Failure: driving backwards along the centre line faster than speed_mps (thesis eq. 14)."""
+    return Termination("failure", params.penalty, lambda ctx: ctx.after.centreline_speed < params.speed_mps)
+
+
+class DamageParams(PenaltyParams):
+    """Args:
+    max_damage: ends when accumulated damage exceeds this, J (thesis: 1000)."""
+
+    max_damage: float = Field(1000.0, gt=0.0)
+
+
+@TERMINATIONS.register("damage", DamageParams)
+def damage(params: DamageParams, world: World) -> Termination:
+    """Failure: accumulated impact damage over max_damage (thesis eq. 12; needs barriers in the backend)."""
+    return Termination("failure", params.penalty, lambda ctx: ctx.after.damage > params.max_damage)
+
+
+class TimeoutParams(PenaltyParams):
+    """The time limit is ``base_s + per_lap_s * lap fraction`` (thesis: 30 s + 5 min x fraction).
+
+    Args:
+        base_s: seconds every episode gets.
+        per_lap_s: seconds per full lap of target distance.
+    """
+
+    base_s: float = Field(30.0, ge=0.0)
+    per_lap_s: float = Field(300.0, ge=0.0)
+
+
+@TERMINATIONS.register("timeout", TimeoutParams)
+def timeout(params: TimeoutParams, world: World) -> Termination:
+    """Truncation: out of time (thesis eq. 15)."""
+    length = world.track.length
+
+    def fn(ctx: StepContext) -> np.ndarray:
+        limit = params.base_s + params.per_lap_s * ctx.target_distance / length
+        return ctx.elapsed >= limit - 1e-9
+
+    return Termination("truncation", params.penalty, fn)
+
+
+class LapParams(Params):
+    """Args:
+    penalty: reward added when the target distance is reached (usually 0 or a bonus)."""
+
+    penalty: float = 0.0
+
+
+@TERMINATIONS.register("lap_fraction", LapParams)
+def lap_fraction(params: LapParams, world: World) -> Termination:
+    """Success: the episode's lap fraction (the curriculum's) was driven."""
+    return Termination("success", params.penalty, lambda ctx: ctx.after.distance >= ctx.target_distance)

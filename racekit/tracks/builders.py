@@ -1,0 +1,177 @@
+"""Registry entries for tracks: what a config's ``track: {type: ..., ...}`` section can build.
+
+Each entry's parameters are a pydantic model, so the config validator knows every key and range. Every model has
+``reverse`` (drive the track the other way, via :meth:`Track.reversed`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from racekit.errors import TrackError
+from racekit.registry import Params, Registry
+from racekit.tracks.generator import generated_track, oval_track
+from racekit.tracks.loaders import DEEPRACER_ROUTES, TUM_CIRCUITS, deepracer_route, load_track_file, tum_circuit
+from racekit.tracks.track import Track
+
+TRACKS: Registry[Track] = Registry[Track]("track")
+
+
+def _maybe_reversed(track: Track, reverse: bool) -> Track:
+    return track.reversed() if reverse else track
+
+
+def _pick(value: object, choices: tuple[str, ...], what: str) -> object:
+    """Accept a shipped name in any letter case; anything else is an error that lists the choices."""
+    if not isinstance(value, str):
+        return value
+    folded = {choice.lower(): choice for choice in choices}
+    if value.lower() not in folded:
+        raise ValueError(f"unknown {what} '{value}'; choose one of: {', '.join(choices)}")
+    return folded[value.lower()]
+
+
+class OvalParams(Params):
+    """Parameters of the ``oval`` track.
+
+    Args:
+        straight: length of each of the two straights, m.
+        radius: radius of the two semicircles (centre line), m; must exceed half the width.
+        width: road width, m.
+        spacing: distance between centre points, m.
+        reverse: drive it clockwise instead.
+    """
+
+    straight: float = Field(200.0, ge=0.0, description="length of each straight, m")
+    radius: float = Field(60.0, gt=0.0, description="radius of the semicircles, m")
+    width: float = Field(12.0, gt=0.0, description="road width, m")
+    spacing: float = Field(2.0, gt=0.0, description="distance between centre points, m")
+    reverse: bool = False
+
+
+class GeneratedParams(Params):
+    """Parameters of the ``generated`` track (see :func:`~racekit.tracks.generator.generated_track`).
+
+    Args:
+        seed: random seed; the same seed gives the same track.
+        length: approximate centre-line length, m.
+        width: road width, m.
+        n_points: number of centre points.
+        elevation_amplitude: peak elevation above/below the start, m; 0 for flat.
+        harmonics: number of Fourier harmonics of the shape.
+        roughness: size of the shape's perturbation relative to a circle.
+        min_radius_factor: tightest radius of curvature, in half-widths.
+        elevation_harmonics: highest harmonic (number of hills at most) of the elevation profile.
+        reverse: drive it clockwise instead.
+    """
+
+    seed: int = Field(0, ge=0, description="random seed")
+    length: float = Field(1000.0, gt=0.0, description="approximate centre-line length, m")
+    width: float = Field(12.0, gt=0.0, description="road width, m")
+    n_points: int = Field(500, ge=16, description="number of centre points")
+    elevation_amplitude: float = Field(0.0, ge=0.0, description="peak elevation, m")
+    harmonics: int = Field(6, ge=1, le=32, description="Fourier harmonics of the shape")
+    roughness: float = Field(0.35, ge=0.0, le=0.8, description="perturbation relative to a circle")
+    min_radius_factor: float = Field(3.0, ge=1.0, description="tightest radius, in half-widths")
+    elevation_harmonics: int = Field(3, ge=1, le=16, description="highest harmonic of the elevation")
+    reverse: bool = False
+
+
+class DeepRacerParams(Params):
+    """Parameters of the ``deepracer`` track.
+
+    Args:
+        route: one of the shipped AWS DeepRacer routes (:data:`~racekit.tracks.loaders.DEEPRACER_ROUTES`).
+        reverse: drive it the other way.
+    """
+
+    route: str = Field("reinvent_base", description="shipped DeepRacer route: " + ", ".join(DEEPRACER_ROUTES))
+    reverse: bool = False
+
+    @field_validator("route", mode="before")
+    @classmethod
+    def _known_route(cls, value: object) -> object:
+        return _pick(value, DEEPRACER_ROUTES, "DeepRacer route")
+
+
+class TumParams(Params):
+    """Parameters of the ``tum`` track.
+
+    Args:
+        circuit: one of the shipped TUM racetrack-database circuits (:data:`~racekit.tracks.loaders.TUM_CIRCUITS`),
+            any letter case.
+        reverse: drive it the other way.
+    """
+
+    circuit: str = Field("Spielberg", description="shipped TUM circuit: " + ", ".join(TUM_CIRCUITS))
+    reverse: bool = False
+
+    @field_validator("circuit", mode="before")
+    @classmethod
+    def _known_circuit(cls, value: object) -> object:
+        return _pick(value, TUM_CIRCUITS, "TUM circuit")
+
+
+class FileParams(Params):
+    """Parameters of the ``file`` track.
+
+    Args:
+        path: the track file (DeepRacer ``.npy`` or TUM ``.csv``).
+        format: ``auto`` (by extension), ``deepracer`` or ``tum``.
+        name: track name; defaults to the file stem.
+        reverse: drive it the other way.
+    """
+
+    path: str = Field(description="track file: DeepRacer route .npy or TUM .csv")
+    format: Literal["auto", "deepracer", "tum"] = "auto"
+    name: str | None = None
+    reverse: bool = False
+
+
+@TRACKS.register("oval", OvalParams)
+def build_oval(params: OvalParams) -> Track:
+    """Oval: two straights and two semicircles (defaults 200 m straights, 60 m radius, 12 m wide)."""
+    track = oval_track(straight=params.straight, radius=params.radius, width=params.width, spacing=params.spacing)
+    return _maybe_reversed(track, params.reverse)
+
+
+@TRACKS.register("generated", GeneratedParams)
+def build_generated(params: GeneratedParams) -> Track:
+    """Seeded random smooth closed track, optionally with hills."""
+    track = generated_track(
+        seed=params.seed,
+        length=params.length,
+        width=params.width,
+        n_points=params.n_points,
+        elevation_amplitude=params.elevation_amplitude,
+        harmonics=params.harmonics,
+        roughness=params.roughness,
+        min_radius_factor=params.min_radius_factor,
+        elevation_harmonics=params.elevation_harmonics,
+    )
+    return _maybe_reversed(track, params.reverse)
+
+
+@TRACKS.register("deepracer", DeepRacerParams)
+def build_deepracer(params: DeepRacerParams) -> Track:
+    """AWS DeepRacer track from the shipped route files (Apache-2.0)."""
+    return _maybe_reversed(deepracer_route(params.route), params.reverse)
+
+
+@TRACKS.register("tum", TumParams)
+def build_tum(params: TumParams) -> Track:
+    """Real circuit from the shipped TUM racetrack-database (LGPL-3.0)."""
+    return _maybe_reversed(tum_circuit(params.circuit), params.reverse)
+
+
+@TRACKS.register("file", FileParams)
+def build_file(params: FileParams) -> Track:
+    """Track from your own file: DeepRacer route .npy or TUM-format .csv."""
+    path = Path(params.path).expanduser()
+    if not path.is_file():
+        # Name the config key: the user fixes the config, not the loader.
+        raise TrackError(f"track.path: file not found: {params.path} (resolved to {path.resolve()})")
+    return _maybe_reversed(load_track_file(path, format=params.format, name=params.name), params.reverse)

@@ -1,0 +1,598 @@
+"""The :class:`Track`: a closed road given by its centre line and the two edges, plus the Frenet projection.
+
+Everything a simulator step needs (projection of the cars onto the centre line, on-road test, look-ups along the arc
+length) is batched numpy with no Python loop over cars, because it runs every step for every car.
+
+Conventions:
+
+- The centre line is an open polyline in driving order; the loop is closed implicitly by the segment from the last
+  vertex back to the first. Segment ``i`` runs from ``centre[i]`` to ``centre[(i + 1) % N]``.
+- Arc length ``s`` is measured in the horizontal plane (metres), from ``centre[0]``.
+- "Left" is left of the driving direction; the lateral offset ``d`` is positive to the left.
+- Headings are radians, counter-clockwise from +x.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from racekit.errors import TrackError
+
+# Two points closer than this are the same point (metres). Far below any real spacing, far above float noise.
+_DUPLICATE_TOL = 1e-9
+# A vertex where the line turns back by more than this over a very short segment is a recording glitch (the line
+# steps back a few millimetres and goes on), not road geometry; such a vertex is dropped like a duplicate.
+_CUSP_TURN = np.deg2rad(150.0)
+_CUSP_MAX_FRACTION = 0.1  # "very short": shorter than this fraction of the median segment
+# The global search builds an (n, N) table; bigger batches are cut into pieces of about this many elements.
+_GLOBAL_CHUNK = 1 << 20
+# Neighbouring edge segments (each side of the projected segment) searched by `contains`.
+_EDGE_NEIGHBOURS = 2
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Frenet coordinates of a batch of points relative to a track's centre line.
+
+    Args:
+        s: (n,) arc length of the nearest centre-line point, in [0, length), metres.
+        d: (n,) signed lateral offset from the centre line, left of the driving direction positive, metres.
+        index: (n,) int segment index ``i`` of the nearest point (segment from ``centre[i]`` to
+            ``centre[(i + 1) % N]``); pass it back as ``hint`` on the next step.
+        heading: (n,) heading of that segment, radians, counter-clockwise from +x.
+    """
+
+    s: np.ndarray
+    d: np.ndarray
+    index: np.ndarray
+    heading: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Window:
+    """Precomputed tables for a hinted search with one window size (see :meth:`Track.project`)."""
+
+    half: int  # K: the candidates of hint h are the segments h - K .. h + K
+    # (5, N, 2K+1) read-only sliding-window view of the padded segment table [x0, y0, dx, dy, 1/len^2]: row h is the
+    # contiguous run of candidates of hint h, so gathering it copies whole rows (much faster than element gathers).
+    tables: np.ndarray
+    segment: np.ndarray  # (N + 2K,) int: segment index of each padded row
+    penalty: np.ndarray | None  # (N, 2K+1) 0 or inf: excludes candidates outside the window; None if none are
+
+
+def _as_points(name: str, value: object, n: int | None = None) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 2 or (n is not None and arr.shape[0] != n):
+        want = f"({n}, 2)" if n is not None else "(N, 2)"
+        raise TrackError(f"{name} must have shape {want}, got {arr.shape}")
+    return arr
+
+
+def _as_values(name: str, value: object, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise TrackError(f"{name} must be a number or have shape ({n},), got {arr.shape}")
+    return arr
+
+
+def _check_finite(name: str, arr: np.ndarray) -> None:
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        row = int(np.argwhere(bad)[0][0])
+        raise TrackError(f"{name} has a NaN or infinite value at point {row}")
+
+
+def signed_area(ring: np.ndarray) -> float:
+    """Shoelace area of a closed polygon given open (no repeated last point); > 0 when counter-clockwise, m^2."""
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def vertex_normals(centre: np.ndarray) -> np.ndarray:
+    """(N, 2) unit left normals at the vertices of a closed polyline: the bisector of the two adjacent segments.
+
+    Args:
+        centre: (N, 2) closed polyline without repeated closing point, no zero-length segments, metres.
+    """
+    seg = np.roll(centre, -1, axis=0) - centre
+    u = seg / np.linalg.norm(seg, axis=1, keepdims=True)
+    tangent = u + np.roll(u, 1, axis=0)
+    norm = np.linalg.norm(tangent, axis=1, keepdims=True)
+    # A full reversal (cusp) has no bisector; fall back to the outgoing segment there.
+    tangent = np.where(norm > 1e-12, tangent / np.maximum(norm, 1e-300), u)
+    return np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+
+
+def menger_curvature(centre: np.ndarray) -> np.ndarray:
+    """(N,) signed curvature at the vertices of a closed polyline, 1/m, left turn positive.
+
+    The curvature of the circle through each vertex and its two neighbours, which is exact on circular arcs
+    whatever the spacing, then smoothed once with [1, 2, 1] / 4 because measured centre lines are noisy.
+
+    Args:
+        centre: (N, 2) closed polyline without repeated closing point, metres.
+    """
+    a = np.roll(centre, 1, axis=0)
+    c = np.roll(centre, -1, axis=0)
+    ab = centre - a
+    bc = c - centre
+    cross = ab[:, 0] * bc[:, 1] - ab[:, 1] * bc[:, 0]
+    denom = np.linalg.norm(ab, axis=1) * np.linalg.norm(bc, axis=1) * np.linalg.norm(c - a, axis=1)
+    kappa = np.where(denom > 0, 2.0 * cross / np.maximum(denom, 1e-300), 0.0)
+    return 0.25 * np.roll(kappa, 1) + 0.5 * kappa + 0.25 * np.roll(kappa, -1)
+
+
+def geometry_rows(points: np.ndarray) -> np.ndarray:
+    """Rows of ``points`` (a closed loop, the closing point optional) that make the geometry.
+
+    Drops consecutive duplicate points, a closing point equal to the first, and glitch vertices where the line
+    reverses (turns by more than 150 degrees) over a segment shorter than 10% of the median segment. The first row
+    is always kept so the start line does not move.
+
+    Args:
+        points: (K, 2) points in order, metres.
+
+    Returns:
+        (N,) increasing row indices into ``points``.
+    """
+    keep = [0]
+    for row in range(1, len(points)):
+        if np.linalg.norm(points[row] - points[keep[-1]]) > _DUPLICATE_TOL:
+            keep.append(row)
+    while len(keep) > 1 and np.linalg.norm(points[keep[-1]] - points[keep[0]]) <= _DUPLICATE_TOL:
+        keep.pop()
+    rows = np.asarray(keep)
+    # Glitches are rare and files are small: a plain loop that removes one vertex at a time is clear and cheap.
+    while len(rows) >= 4:
+        pts = points[rows]
+        seg = np.roll(pts, -1, axis=0) - pts
+        length = np.linalg.norm(seg, axis=1)
+        u = seg / length[:, None]
+        u_in = np.roll(u, 1, axis=0)
+        turn = np.arccos(np.clip(np.sum(u_in * u, axis=1), -1.0, 1.0))
+        short = np.minimum(length, np.roll(length, 1)) < _CUSP_MAX_FRACTION * np.median(length)
+        cusps = np.flatnonzero((turn > _CUSP_TURN) & short)
+        if cusps.size == 0:
+            break
+        # Drop the later end of the short segment (as for duplicates), but never the start point.
+        vertex = int(cusps[0])
+        count = len(rows)
+        short_out = length[vertex] <= length[vertex - 1]
+        drop = (vertex + 1) % count if short_out else vertex
+        if drop == 0:
+            drop = vertex if short_out else (vertex - 1) % count
+        rows = np.delete(rows, drop)
+    return rows
+
+
+def _where(reason: str) -> str:
+    """Turn shapely's "Self-intersection[x y]" into "near (x, y)"."""
+    match = re.search(r"\[([-+0-9.eE]+)\s+([-+0-9.eE]+)", reason)
+    if match is None:
+        return reason
+    return f"near ({float(match.group(1)):.3f}, {float(match.group(2)):.3f}) ({reason.split('[')[0]})"
+
+
+def _interp_periodic(s: np.ndarray, knots: np.ndarray, values: np.ndarray, length: float) -> np.ndarray:
+    """Piecewise-linear periodic interpolation; ``knots`` are the N vertex arc lengths, ``values`` (N,)."""
+    return np.interp(np.mod(s, length), knots, values, period=length)
+
+
+class Track:
+    """A closed road: centre line, left/right edges, optional elevation, and the projection onto it.
+
+    Args:
+        name: short name for logs and plots.
+        centre: (K, 2) centre line in driving order, metres. The loop is always closed; a last point equal to the
+            first is allowed (it is the closing point and is dropped for the geometry), as are consecutive
+            duplicate points.
+        w_left: (K,) or a number: distance from the centre line to the left edge, measured along the vertex
+            normal, metres, > 0. Ignored for the side whose edge is given (may then be ``None``).
+        w_right: (K,) or a number: the same for the right edge, metres, > 0.
+        z: (K,) elevation of the centre line, metres; ``None`` for a flat track.
+        left_edge: (K, 2) explicit left border points, metres (DeepRacer files give the borders). Used as they
+            are; the left widths are then the distances centre -> edge point.
+        right_edge: (K, 2) explicit right border points, metres.
+        waypoints_raw: (K', 2) the centre points exactly as in the source file (defaults to ``centre``), kept
+            because DeepRacer reward functions hard-code waypoint indices.
+        source: where the track came from: a file path or ``"generated:<params>"``.
+        license: licence of the source data, e.g. ``"Apache-2.0 (AWS DeepRacer simapp)"``; ``None`` if unknown.
+        allow_self_crossing: allow a centre line that crosses itself (a figure-of-eight with a bridge). The road is
+            then not a simple polygon: the check that the edges do not cross is skipped, :attr:`polygon` is the
+            union of the per-segment road quadrilaterals (valid, for drawing and rough tests only, it cannot tell
+            the two levels of the bridge apart), and on-road tests must use a projection made with ``hint`` so
+            that a car on the bridge is tested against the bridge, not the road below.
+
+    Raises:
+        TrackError: NaN/inf values, fewer than 4 distinct points, a width <= 0 (naming the point), an edge point on
+            the wrong side of the centre line, or edges that cross themselves or each other (naming where).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        centre: np.ndarray,
+        w_left: np.ndarray | float | None,
+        w_right: np.ndarray | float | None,
+        z: np.ndarray | None = None,
+        left_edge: np.ndarray | None = None,
+        right_edge: np.ndarray | None = None,
+        waypoints_raw: np.ndarray | None = None,
+        source: str = "",
+        license: str | None = None,
+        allow_self_crossing: bool = False,
+    ) -> None:
+        self.name = name
+        self.source = source
+        self.license = license
+        self.allow_self_crossing = allow_self_crossing
+
+        points = _as_points("centre", centre)
+        k = len(points)
+        _check_finite("centre", points)
+        self.waypoints_raw = points.copy() if waypoints_raw is None else _as_points("waypoints_raw", waypoints_raw)
+
+        edges: dict[str, np.ndarray | None] = {"left_edge": left_edge, "right_edge": right_edge}
+        widths: dict[str, np.ndarray | float | None] = {"w_left": w_left, "w_right": w_right}
+        raw_edges: dict[str, np.ndarray] = {}
+        raw_widths: dict[str, np.ndarray] = {}
+        for (edge_name, edge), (width_name, width) in zip(edges.items(), widths.items(), strict=True):
+            if edge is not None:
+                raw_edges[edge_name] = _as_points(edge_name, edge, k)
+                _check_finite(edge_name, raw_edges[edge_name])
+            elif width is None:
+                raise TrackError(f"give either {width_name} or {edge_name}")
+            else:
+                raw_widths[width_name] = _as_values(width_name, width, k)
+                _check_finite(width_name, raw_widths[width_name])
+        raw_z = None if z is None else _as_values("z", z, k)
+        if raw_z is not None:
+            _check_finite("z", raw_z)
+
+        if k < 4:
+            raise TrackError(f"a track needs at least 4 centre points, got {k}")
+        rows = geometry_rows(points)
+        if len(rows) < 4:
+            raise TrackError(f"a track needs at least 4 distinct centre points, got {len(rows)} of {k}")
+        #: (N,) int: row of the input (= source file row for loaded tracks) of each geometry vertex.
+        self.raw_index = rows
+        self.centre = points[rows]
+        n = len(rows)
+        self._build_segments()
+
+        normals = vertex_normals(self.centre)
+        sides = (("left", 1.0, "left_edge", "w_left"), ("right", -1.0, "right_edge", "w_right"))
+        result: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for side, sign, edge_name, width_name in sides:
+            if edge_name in raw_edges:
+                edge_pts = raw_edges[edge_name][rows]
+                offset = edge_pts - self.centre
+                width = np.linalg.norm(offset, axis=1)
+                lateral = sign * np.sum(offset * normals, axis=1)
+            else:
+                width = raw_widths[width_name][rows]
+                edge_pts = self.centre + sign * normals * width[:, None]
+                lateral = width
+            bad = np.flatnonzero(width <= 0.0)
+            if bad.size:
+                i = int(bad[0])
+                raise TrackError(
+                    f"{width_name} (distance to the {side} edge) must be > 0, got {width[i]:g} at point {int(rows[i])}"
+                )
+            wrong = np.flatnonzero(lateral <= 0.0)
+            if wrong.size and not allow_self_crossing:
+                i = int(wrong[0])
+                raise TrackError(
+                    f"{edge_name} point {int(rows[i])} at ({edge_pts[i, 0]:.3f}, {edge_pts[i, 1]:.3f}) is not on the "
+                    f"{side} of the centre line (are the edges swapped?)"
+                )
+            result[side] = (edge_pts, width)
+        self.left_edge, self.w_left = result["left"]
+        self.right_edge, self.w_right = result["right"]
+
+        self.has_elevation = raw_z is not None and bool(np.ptp(raw_z[rows]) > 0.0)
+        self.z = raw_z[rows] if raw_z is not None else np.zeros(n)
+        self.grade = np.arctan2(np.roll(self.z, -1) - self.z, self.seg_len)
+        self.curvature = menger_curvature(self.centre)
+
+        self.edge_segments = np.concatenate(
+            [
+                np.concatenate([edge, np.roll(edge, -1, axis=0)], axis=1)
+                for edge in (self.left_edge, self.right_edge)
+            ]
+        )
+        self.polygon = self._build_polygon()
+        self._windows: dict[float | None, _Window] = {}
+        # Edge segments around each centre segment, per side: (2, 4, N, 2m+1) sliding-window view of the padded table
+        # [x0, y0, x1 - x0, y1 - y0], so `contains` gathers contiguous rows.
+        m = _EDGE_NEIGHBOURS
+        padded = np.arange(-m, n + m) % n
+        edge_table = np.stack([self.edge_segments[:n].T, self.edge_segments[n:].T])  # (2, 4, N)
+        edge_table[:, 2:4] -= edge_table[:, 0:2]
+        self._edge_view = np.lib.stride_tricks.sliding_window_view(
+            np.ascontiguousarray(edge_table[:, :, padded]), 2 * m + 1, axis=2
+        )
+
+    # ------------------------------------------------------------------ construction helpers
+
+    def _build_segments(self) -> None:
+        c = self.centre
+        seg = np.roll(c, -1, axis=0) - c
+        self.seg_len = np.linalg.norm(seg, axis=1)
+        self.seg_dir = seg / self.seg_len[:, None]
+        self.heading = np.arctan2(seg[:, 1], seg[:, 0])
+        self.s = np.concatenate([[0.0], np.cumsum(self.seg_len)])
+        self.length = float(self.s[-1])
+        # Per-segment table [x0, y0, dx, dy, 1/len^2], one contiguous row per field, for the projection.
+        self._table = np.ascontiguousarray(np.stack([c[:, 0], c[:, 1], seg[:, 0], seg[:, 1], self.seg_len**-2.0]))
+
+    def _build_polygon(self) -> shapely.Polygon:
+        if self.allow_self_crossing:
+            c_next = np.roll(self.centre, -1, axis=0)
+            pieces = []
+            for edge in (self.left_edge, self.right_edge):
+                e_next = np.roll(edge, -1, axis=0)
+                rings = np.stack([self.centre, c_next, e_next, edge], axis=1)  # (N, 4, 2)
+                pieces.append(shapely.make_valid(shapely.polygons(rings)))
+            union = shapely.union_all(np.concatenate(pieces))
+            return union  # type: ignore[no-any-return]
+
+        centre_ring = shapely.LinearRing(self.centre)
+        if not centre_ring.is_simple:
+            where = _where(shapely.is_valid_reason(shapely.Polygon(self.centre)))
+            raise TrackError(
+                f"the centre line crosses itself {where}; for a figure-of-eight pass allow_self_crossing=True"
+            )
+        # The edge on the outside of the loop is the shell: the left edge for a clockwise loop.
+        ccw = signed_area(self.centre) > 0.0
+        outer, inner = (self.right_edge, self.left_edge) if ccw else (self.left_edge, self.right_edge)
+        polygon = shapely.Polygon(outer, [inner])
+        if not polygon.is_valid:
+            raise TrackError(f"the track edges cross {_where(shapely.is_valid_reason(polygon))}")
+        return polygon
+
+    # ------------------------------------------------------------------ projection
+
+    def _window(self, window_m: float | None) -> _Window:
+        """Tables for a hinted search over the segments within ``window_m`` of arc length of the hint."""
+        cached = self._windows.get(window_m)
+        if cached is not None:
+            return cached
+        n = len(self.centre)
+        window = 0.05 * self.length if window_m is None else float(window_m)
+        if not window >= 0.0:
+            raise ValueError(f"window_m must be >= 0, got {window_m}")
+        tiled = np.concatenate([[0.0], np.cumsum(np.tile(self.seg_len, 3))])  # arc length over three laps
+        starts = np.arange(n) + n
+
+        def gaps(k: int) -> np.ndarray:
+            """(N,) arc length between segment h and segment h + k (end of one to start of the other)."""
+            if k > 0:
+                return np.asarray(tiled[starts + k] - tiled[starts + 1])
+            if k < 0:
+                return np.asarray(tiled[starts] - tiled[starts + k + 1])
+            return np.zeros(n)
+
+        # K: the farthest offset any hint needs, and at least 3 segments each side whatever the window.
+        half = 3
+        while half < (n - 1) // 2 and (np.any(gaps(half + 1) <= window) or np.any(gaps(-half - 1) <= window)):
+            half += 1
+        half = min(half, (n - 1) // 2)
+        offsets = range(-half, half + 1)
+        inside = np.stack([(gaps(k) <= window) | (abs(k) <= 3) for k in offsets], axis=1)
+        penalty = None if inside.all() else np.where(inside, 0.0, np.inf)
+        padded = np.arange(-half, n + half) % n
+        table = np.ascontiguousarray(self._table[:, padded])
+        view = np.lib.stride_tricks.sliding_window_view(table, 2 * half + 1, axis=1)
+        win = _Window(half=half, tables=view, segment=padded, penalty=penalty)
+        self._windows[window_m] = win
+        return win
+
+    def project(self, xy: np.ndarray, hint: np.ndarray | None = None, window_m: float | None = None) -> Projection:
+        """Project points onto the centre line: nearest point, arc length, signed lateral offset.
+
+        Exact: each point gets the nearest point on the searched segments (ties go to the lower candidate).
+
+        Args:
+            xy: (n, 2) points, metres.
+            hint: (n,) int segment indices from the previous step (``Projection.index``), or ``None`` for a search
+                over all segments. With a hint only the segments within ``window_m`` of arc length of the hinted
+                segment are searched, which is what keeps ``s`` continuous where a figure-of-eight crosses itself,
+                and is much faster on long tracks.
+            window_m: half-width of the hinted search window, metres of arc length; default 5% of the length.
+                At least 3 segments each side are always searched.
+
+        Returns:
+            The :class:`Projection` of the points.
+        """
+        pts = np.asarray(xy, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ValueError(f"xy must have shape (n, 2), got {pts.shape}")
+        if hint is None:
+            seg, t, ex, ey = self._project_global(pts)
+        else:
+            seg, t, ex, ey = self._project_hinted(pts, np.asarray(hint), window_m)
+        s = self.s[seg] + t * self.seg_len[seg]
+        s = np.where(s >= self.length, s - self.length, s)
+        # The side is the sign of cross(segment, point - foot); the size is |point - foot|, which is also right when
+        # the foot is a vertex (point outside a bend).
+        seg_dir = self.seg_dir[seg]
+        cross = seg_dir[:, 0] * ey - seg_dir[:, 1] * ex
+        d = np.copysign(np.hypot(ex, ey), cross)
+        return Projection(s=s, d=d, index=seg, heading=self.heading[seg])
+
+    @staticmethod
+    def _nearest(
+        x: np.ndarray, y: np.ndarray, tables: np.ndarray, penalty: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Nearest candidate per row: (candidate column, t, ex, ey) where (ex, ey) = point - foot.
+
+        Args:
+            x, y: (n, 1) point coordinates, m.
+            tables: (5, n, m) candidate segments [x0, y0, dx, dy, 1/len^2] per point.
+            penalty: (n, m) added to the squared distance (inf excludes a candidate), or None.
+        """
+        x0, y0, dx, dy, inv_len2 = tables
+        px = x - x0
+        py = y - y0
+        t = px * dx
+        t += py * dy
+        t *= inv_len2
+        np.maximum(t, 0.0, out=t)
+        np.minimum(t, 1.0, out=t)
+        ex = px - t * dx
+        ey = py - t * dy
+        dist2 = ex * ex
+        dist2 += ey * ey
+        if penalty is not None:
+            dist2 += penalty
+        k = dist2.argmin(axis=1)
+        rows = np.arange(len(k))
+        return k, t[rows, k], ex[rows, k], ey[rows, k]
+
+    def _project_global(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        n = len(pts)
+        out = np.empty((4, n))
+        step = max(1, _GLOBAL_CHUNK // len(self.centre))
+        tables = self._table[:, None, :]
+        for lo in range(0, n, step):
+            chunk = pts[lo : lo + step]
+            k, t, ex, ey = self._nearest(chunk[:, 0:1], chunk[:, 1:2], tables, None)
+            out[:, lo : lo + step] = k, t, ex, ey
+        return out[0].astype(np.intp), out[1], out[2], out[3]
+
+    def _project_hinted(
+        self, pts: np.ndarray, hint: np.ndarray, window_m: float | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        if hint.shape != (len(pts),):
+            raise ValueError(f"hint must have shape ({len(pts)},), got {hint.shape}")
+        win = self._window(window_m)
+        hint = hint.astype(np.intp, copy=False) % len(self.centre)
+        penalty = None if win.penalty is None else win.penalty[hint]
+        k, t, ex, ey = self._nearest(pts[:, 0:1], pts[:, 1:2], win.tables[:, hint], penalty)
+        return win.segment[hint + k], t, ex, ey
+
+    # ------------------------------------------------------------------ look-ups along the arc length
+
+    def _locate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Segment index and fraction along it for arc lengths ``s`` (taken modulo the length)."""
+        s = np.mod(np.asarray(s, dtype=np.float64), self.length)
+        seg = np.searchsorted(self.s, s, side="right") - 1
+        seg = np.clip(seg, 0, len(self.centre) - 1)
+        t = (s - self.s[seg]) / self.seg_len[seg]
+        return seg, t
+
+    def point_at(self, s: np.ndarray) -> np.ndarray:
+        """(n, 2) centre-line points at arc lengths ``s`` (n,), metres, taken modulo the length."""
+        seg, t = self._locate(s)
+        return self.centre[seg] + t[..., None] * (self.seg_dir[seg] * self.seg_len[seg][..., None])
+
+    def heading_at(self, s: np.ndarray) -> np.ndarray:
+        """(n,) heading of the centre-line segment at arc lengths ``s``, radians (piecewise constant)."""
+        seg, _ = self._locate(s)
+        return self.heading[seg]
+
+    def widths_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(w_left, w_right), each (n,), linearly interpolated between vertices at arc lengths ``s``, metres."""
+        knots = self.s[:-1]
+        return (
+            _interp_periodic(np.asarray(s, dtype=np.float64), knots, self.w_left, self.length),
+            _interp_periodic(np.asarray(s, dtype=np.float64), knots, self.w_right, self.length),
+        )
+
+    def grade_at(self, s: np.ndarray) -> np.ndarray:
+        """(n,) slope angle of the segment at arc lengths ``s``, radians, uphill positive (piecewise constant)."""
+        seg, _ = self._locate(s)
+        return self.grade[seg]
+
+    def elevation_at(self, s: np.ndarray) -> np.ndarray:
+        """(n,) centre-line elevation at arc lengths ``s``, metres, linearly interpolated."""
+        return _interp_periodic(np.asarray(s, dtype=np.float64), self.s[:-1], self.z, self.length)
+
+    def curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """(n,) signed curvature at arc lengths ``s``, 1/m, left turn positive, linearly interpolated."""
+        return _interp_periodic(np.asarray(s, dtype=np.float64), self.s[:-1], self.curvature, self.length)
+
+    # ------------------------------------------------------------------ on-road test
+
+    def contains(self, xy: np.ndarray, projection: Projection | None = None) -> np.ndarray:
+        """(n,) bool: whether each point is on the road (edges included).
+
+        The test is ``-w_right <= d <= w_left`` where the width is measured along the line from the projected
+        centre-line point through the car, up to where that line meets the actual edge polyline (searched on the
+        neighbouring edge segments). So it follows the edges exactly instead of interpolating the vertex widths, and
+        agrees with :attr:`polygon` up to rounding.
+
+        Args:
+            xy: (n, 2) points, metres.
+            projection: the projection of ``xy`` if already computed (pass the hinted one on a figure-of-eight);
+                computed with a global search when ``None``.
+        """
+        pts = np.asarray(xy, dtype=np.float64)
+        proj = self.project(pts) if projection is None else projection
+        seg = proj.index
+        ds = proj.s - self.s[seg]
+        ds[ds < 0.0] += self.length  # segment N-1 ends at s = length, reported as 0
+        np.minimum(ds, self.seg_len[seg], out=ds)
+        # Ray from the projected centre-line point (the foot) through the point, unit length.
+        ray = pts - self.centre[seg]
+        ray -= self.seg_dir[seg] * ds[:, None]
+        dist = np.abs(proj.d)
+        ray /= np.maximum(dist, 1e-12)[:, None]
+        rx, ry = ray[:, 0:1], ray[:, 1:2]
+        # Edge segments near the projected one, on the side of the point: (n, 4, 2m+1) [x0 - foot, y0 - foot, bx, by].
+        e = self._edge_view[(proj.d < 0.0).astype(np.intp), :, seg]
+        ax = e[:, 0] - (pts[:, 0:1] - rx * dist[:, None])
+        ay = e[:, 1] - (pts[:, 1:2] - ry * dist[:, None])
+        bx, by = e[:, 2], e[:, 3]
+        denom = rx * by - ry * bx
+        denom[np.abs(denom) < 1e-15] = np.nan  # ray parallel to that edge segment: no hit (nan compares False)
+        mu = (ax * by - ay * bx) / denom  # distance along the ray to the edge segment's line
+        lam = (ax * ry - ay * rx) / denom  # where on the edge segment that is, 0..1
+        mu[~((lam >= 0.0) & (lam <= 1.0) & (mu > 0.0))] = np.inf
+        reach = mu.min(axis=1)
+        missed = ~np.isfinite(reach)
+        if missed.any():
+            # No edge met nearby (only with odd geometry): fall back to the interpolated vertex widths.
+            w_left, w_right = self.widths_at(proj.s[missed])
+            reach[missed] = np.where(proj.d[missed] >= 0.0, w_left, w_right)
+        return np.asarray((dist <= reach) | (dist <= 1e-12))
+
+    # ------------------------------------------------------------------ other
+
+    def reversed(self) -> Track:
+        """The same road driven the other way: same start point, left and right swapped."""
+        order = np.roll(np.arange(len(self.centre))[::-1], 1)  # 0, N-1, N-2, ..., 1
+        raw = self.waypoints_raw
+        closed = len(raw) > 1 and bool(np.all(raw[0] == raw[-1]))
+        raw_rev = raw[::-1].copy() if closed else np.roll(raw[::-1], 1, axis=0)
+        track = Track(
+            name=self.name[: -len("_reversed")] if self.name.endswith("_reversed") else f"{self.name}_reversed",
+            centre=self.centre[order],
+            w_left=None,
+            w_right=None,
+            z=self.z[order] if self.has_elevation else None,
+            left_edge=self.right_edge[order],
+            right_edge=self.left_edge[order],
+            waypoints_raw=raw_rev,
+            source=self.source,
+            license=self.license,
+            allow_self_crossing=self.allow_self_crossing,
+        )
+        # Point the vertices at the rows of the reversed raw waypoints (the closing row maps to row 0).
+        rows = self.raw_index[order]
+        period = len(raw) - 1 if closed else len(raw)
+        track.raw_index = ((len(raw) - 1 - rows) if closed else (len(raw) - rows)) % period
+        return track
+
+    def __repr__(self) -> str:
+        return (
+            f"Track(name={self.name!r}, points={len(self.centre)}, length={self.length:.3f} m, "
+            f"width={np.mean(self.w_left + self.w_right):.3f} m, source={self.source!r})"
+        )

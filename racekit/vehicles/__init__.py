@@ -1,0 +1,5 @@
+"""Vehicles: the :class:`VehicleParams` schema; the cars themselves are YAML options in ``conf/vehicle/``."""
+
+from racekit.vehicles.params import VehicleParams
+
+__all__ = ["VehicleParams"]
