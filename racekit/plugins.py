@@ -96,6 +96,10 @@ def _load_file(name: str, path: Path) -> ModuleType:
 
 def load_plugins() -> list[Plugin]:
     """Import every plugin once (idempotent) and return them all."""
+    # racekit's own registrations first, so they are not credited to the plugin that happens to import them.
+    from racekit.catalog import registries
+
+    registries()
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         if ep.name in _loaded:
             continue

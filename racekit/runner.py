@@ -60,6 +60,7 @@ class EpisodeLog(BaseCallback):
                 int(self.lengths[i]), f"{info.get('completion', float('nan')):.4f}",
                 "" if lap is None else f"{lap:.3f}", info.get("termination", ""),
             ])
+            self.handle.flush()  # a killed run keeps every episode it finished
             self.returns[i], self.lengths[i] = 0.0, 0
         return True
 

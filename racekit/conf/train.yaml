@@ -6,7 +6,7 @@ defaults:
   - observation: thesis
   - action: thesis
   - reward: thesis_speed2
-  - termination: thesis
+  - termination: default
   - curriculum: quick
   - algo: sac
   - experiment: null

@@ -105,6 +105,36 @@ def timeout(params: TimeoutParams, world: World) -> Termination:
     return Termination("truncation", params.penalty, fn)
 
 
+class StalledParams(PenaltyParams):
+    """A car that stops making progress ends its episode instead of idling until the time limit.
+
+    Args:
+        speed_mps: below this speed along the centre line the car counts as stalled, m/s.
+        after_s: ends after this long stalled without a break, s.
+    """
+
+    speed_mps: float = Field(1.0, ge=0.0)
+    after_s: float = Field(3.0, gt=0.0)
+
+
+@TERMINATIONS.register("stalled", StalledParams)
+def stalled(params: StalledParams, world: World) -> Termination:
+    """Failure: slower than speed_mps along the centre line for after_s in a row (no idling to the time limit)."""
+    need = max(1, round(params.after_s / world.dt))
+    state: dict[str, np.ndarray] = {}
+
+    def fn(ctx: StepContext) -> np.ndarray:
+        count = state.get("count")
+        if count is None or count.shape != ctx.steps.shape:
+            count = state["count"] = np.zeros(ctx.steps.shape, dtype=np.int64)
+        slow = ctx.after.centreline_speed < params.speed_mps
+        # A new episode (steps == 1) starts the count afresh.
+        count[:] = np.where(slow, np.where(ctx.steps <= 1, 1, count + 1), 0)
+        return count >= need
+
+    return Termination("failure", params.penalty, fn)
+
+
 class LapParams(Params):
     """Args:
     penalty: reward added when the target distance is reached (usually 0 or a bonus)."""

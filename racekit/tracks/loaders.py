@@ -94,7 +94,7 @@ def load_deepracer(path: Path | str, name: str | None = None, license: str | Non
         raise _fail(path, "file not found")
     try:
         data = np.load(path, allow_pickle=False)
-    except Exception as exc:  # numpy raises several types for a corrupt file; all mean "not a route file"
+    except (OSError, ValueError, EOFError) as exc:  # what numpy raises for a file that is not an .npy array
         raise _fail(path, f"cannot read as a .npy array ({type(exc).__name__}: {exc})") from None
     if data.ndim != 2 or data.shape[1] != 6:
         raise _fail(
@@ -168,12 +168,12 @@ def load_tum(path: Path | str, name: str | None = None, license: str | None = No
         order = [header.index(col) for col in _TUM_COLUMNS]
     # Line numbers of the data rows, so that messages can point into the file.
     data_lines = [i + 1 for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
+    if not data_lines:
+        raise _fail(path, "no data rows")
     try:
         data = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
     except ValueError as exc:
         raise _fail(path, f"cannot read as comma-separated numbers ({exc})") from None
-    if data.size == 0:
-        raise _fail(path, "no data rows")
     if data.shape[1] != 4:
         raise _fail(path, f"expected 4 columns {','.join(_TUM_COLUMNS)}, got {data.shape[1]}")
     data = data[:, order]
@@ -222,7 +222,9 @@ def load_track_file(path: Path | str, format: TrackFormat = "auto", name: str | 
         elif suffix == ".csv":
             format = "tum"
         else:
-            raise _fail(path, f"cannot tell the format from the extension '{suffix}'; use .npy (DeepRacer) or .csv (TUM)")
+            raise _fail(
+                path, f"cannot tell the format from the extension '{suffix}'; use .npy (DeepRacer) or .csv (TUM)"
+            )
     if format == "deepracer":
         return load_deepracer(path, name=name)
     if format == "tum":

@@ -176,12 +176,13 @@ def _where(reason: str) -> str:
     match = re.search(r"\[([-+0-9.eE]+)\s+([-+0-9.eE]+)", reason)
     if match is None:
         return reason
-    return f"near ({float(match.group(1)):.3f}, {float(match.group(2)):.3f}) ({reason.split('[')[0]})"
+    x, y = (round(float(match.group(i)), 3) + 0.0 for i in (1, 2))  # + 0.0 turns -0.0 into 0.0
+    return f"near ({x:.3f}, {y:.3f}) ({reason.split('[')[0]})"
 
 
 def _interp_periodic(s: np.ndarray, knots: np.ndarray, values: np.ndarray, length: float) -> np.ndarray:
     """Piecewise-linear periodic interpolation; ``knots`` are the N vertex arc lengths, ``values`` (N,)."""
-    return np.interp(np.mod(s, length), knots, values, period=length)
+    return np.asarray(np.interp(np.mod(s, length), knots, values, period=length))
 
 
 class Track:
@@ -213,6 +214,29 @@ class Track:
         TrackError: NaN/inf values, fewer than 4 distinct points, a width <= 0 (naming the point), an edge point on
             the wrong side of the centre line, or edges that cross themselves or each other (naming where).
     """
+
+    name: str
+    centre: np.ndarray  # (N, 2) geometry vertices in driving order, open (no repeated closing point), m
+    w_left: np.ndarray  # (N,) distance centre -> left edge, m
+    w_right: np.ndarray  # (N,) distance centre -> right edge, m
+    left_edge: np.ndarray  # (N, 2) m
+    right_edge: np.ndarray  # (N, 2) m
+    z: np.ndarray  # (N,) elevation, m; zeros when flat
+    has_elevation: bool
+    s: np.ndarray  # (N+1,) arc length at the vertices, s[0] = 0, s[N] = length, m
+    length: float  # m, closing segment included
+    seg_len: np.ndarray  # (N,) m
+    seg_dir: np.ndarray  # (N, 2) unit tangent of each segment
+    heading: np.ndarray  # (N,) heading of each segment, rad
+    curvature: np.ndarray  # (N,) signed curvature at the vertices, 1/m, left turn positive
+    grade: np.ndarray  # (N,) slope angle of each segment, rad
+    polygon: shapely.Polygon  # the road area between the edges
+    edge_segments: np.ndarray  # (2N, 4) [x0, y0, x1, y1]: left edge segments, then right edge segments
+    waypoints_raw: np.ndarray  # (K, 2) centre points as in the source, duplicates and closing point kept
+    raw_index: np.ndarray  # (N,) int: row of waypoints_raw (= of the input) of each geometry vertex
+    source: str
+    license: str | None
+    allow_self_crossing: bool
 
     def __init__(
         self,
@@ -260,8 +284,7 @@ class Track:
         rows = geometry_rows(points)
         if len(rows) < 4:
             raise TrackError(f"a track needs at least 4 distinct centre points, got {len(rows)} of {k}")
-        #: (N,) int: row of the input (= source file row for loaded tracks) of each geometry vertex.
-        self.raw_index = rows
+        self.raw_index = rows  # for a loaded track the input rows are the file rows
         self.centre = points[rows]
         n = len(rows)
         self._build_segments()
@@ -302,12 +325,15 @@ class Track:
         self.curvature = menger_curvature(self.centre)
 
         self.edge_segments = np.concatenate(
-            [
-                np.concatenate([edge, np.roll(edge, -1, axis=0)], axis=1)
-                for edge in (self.left_edge, self.right_edge)
-            ]
+            [np.concatenate([edge, np.roll(edge, -1, axis=0)], axis=1) for edge in (self.left_edge, self.right_edge)]
         )
         self.polygon = self._build_polygon()
+        # The arrays are shared with cached projection tables and between tracks: make them read-only.
+        for arr in (
+            self.centre, self.w_left, self.w_right, self.left_edge, self.right_edge, self.z, self.s, self.seg_len,
+            self.seg_dir, self.heading, self.curvature, self.grade, self.edge_segments, self.waypoints_raw,
+        ):  # fmt: skip
+            arr.setflags(write=False)
         self._windows: dict[float | None, _Window] = {}
         # Edge segments around each centre segment, per side: (2, 4, N, 2m+1) sliding-window view of the padded table
         # [x0, y0, x1 - x0, y1 - y0], so `contains` gathers contiguous rows.
@@ -340,8 +366,7 @@ class Track:
                 e_next = np.roll(edge, -1, axis=0)
                 rings = np.stack([self.centre, c_next, e_next, edge], axis=1)  # (N, 4, 2)
                 pieces.append(shapely.make_valid(shapely.polygons(rings)))
-            union = shapely.union_all(np.concatenate(pieces))
-            return union  # type: ignore[no-any-return]
+            return shapely.union_all(np.concatenate(pieces))
 
         centre_ring = shapely.LinearRing(self.centre)
         if not centre_ring.is_simple:
@@ -491,12 +516,12 @@ class Track:
     def point_at(self, s: np.ndarray) -> np.ndarray:
         """(n, 2) centre-line points at arc lengths ``s`` (n,), metres, taken modulo the length."""
         seg, t = self._locate(s)
-        return self.centre[seg] + t[..., None] * (self.seg_dir[seg] * self.seg_len[seg][..., None])
+        return np.asarray(self.centre[seg] + t[..., None] * (self.seg_dir[seg] * self.seg_len[seg][..., None]))
 
     def heading_at(self, s: np.ndarray) -> np.ndarray:
         """(n,) heading of the centre-line segment at arc lengths ``s``, radians (piecewise constant)."""
         seg, _ = self._locate(s)
-        return self.heading[seg]
+        return np.asarray(self.heading[seg])
 
     def widths_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(w_left, w_right), each (n,), linearly interpolated between vertices at arc lengths ``s``, metres."""
@@ -509,7 +534,7 @@ class Track:
     def grade_at(self, s: np.ndarray) -> np.ndarray:
         """(n,) slope angle of the segment at arc lengths ``s``, radians, uphill positive (piecewise constant)."""
         seg, _ = self._locate(s)
-        return self.grade[seg]
+        return np.asarray(self.grade[seg])
 
     def elevation_at(self, s: np.ndarray) -> np.ndarray:
         """(n,) centre-line elevation at arc lengths ``s``, metres, linearly interpolated."""
