@@ -93,7 +93,10 @@ def _resume_overrides(overrides: list[str]) -> list[str]:
 
 
 def train_command(args: list[str]) -> int:
+    global _task_started
     from racekit.config import searchpath_override
+
+    _task_started = False
 
     overrides = _resume_overrides(args)
     sys.argv = ["racekit train", *searchpath_override(), *overrides]

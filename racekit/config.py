@@ -33,7 +33,8 @@ def to_container(cfg: DictConfig) -> dict[str, Any]:
         container = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
     except OmegaConfBaseException as exc:
         key = getattr(exc, "full_key", None) or "?"
-        raise ConfigError(f"{key}: {exc.msg if hasattr(exc, 'msg') else exc} (set it with {key}=VALUE)") from None
+        message = str(getattr(exc, "msg", exc)).splitlines()[0]
+        raise ConfigError(f"{key}: {message} (set it with {key}=VALUE)") from None
     assert isinstance(container, dict)
     container.pop("hydra", None)
     return container  # type: ignore[return-value]

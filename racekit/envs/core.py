@@ -89,6 +89,7 @@ class RaceCore:
         self.elapsed = np.zeros(n)
         self.target_distance = np.full(n, self.fraction * self.track.length)
         self.snap: Snapshot | None = None
+        self.render_mode: str | None = None  # read by SB3's VecEnv
 
     # -- stage -------------------------------------------------------------------------------------------------
 

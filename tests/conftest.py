@@ -1,0 +1,30 @@
+"""Shared fixtures: specs composed once per option, and a way to run the real ``racekit`` command."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+# The command-line runs are small: keep every run's torch and numba on one thread each, so two pytest workers
+# or a busy machine don't oversubscribe the cores.
+TINY = ["budget.steps=300", "algo.learning_starts=50", "log.progress_bar=false", "eval.episodes=1"]
+
+
+def run_racekit(*args: str, cwd: Path, timeout: float = 600, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    """Run the installed ``racekit`` console script (the real CLI, as a user runs it)."""
+    full_env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1", **(env or {})}
+    exe = Path(sys.executable).with_name("racekit")
+    return subprocess.run(
+        [str(exe), *args], cwd=cwd, env=full_env, capture_output=True, text=True, timeout=timeout, check=False
+    )
+
+
+@pytest.fixture
+def racekit_cli():
+    return run_racekit

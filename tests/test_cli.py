@@ -1,0 +1,211 @@
+"""The ``racekit`` command end to end: a real tiny training run, a multirun through the joblib launcher, resume
+after ``kill -9``, evaluate, list, and exit code 2 with a message naming the key for every kind of bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import TINY, run_racekit
+
+
+def _summary(run: Path) -> dict:
+    return json.loads((run / "eval" / "summary.json").read_text())
+
+
+def test_tiny_training_run_writes_the_contracted_run_directory(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    result = run_racekit("train", *TINY, f"hydra.run.dir={run}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    # The composed config and the overrides, one model per stage plus final, with replay buffers (SAC).
+    assert (run / ".hydra" / "config.yaml").exists() and (run / ".hydra" / "overrides.yaml").exists()
+    models = run / "models"
+    for stage in (0, 1):  # the default curriculum has two stages
+        assert (models / f"stage_{stage}.zip").stat().st_size > 10_000
+        assert (models / f"stage_{stage}_replay_buffer.pkl").exists()
+    assert (models / "final.zip").exists()
+    progress = json.loads((models / "progress.json").read_text())
+    assert progress["finished"] and progress["completed_stages"] == [0, 1]
+    assert progress["total_steps"] == 300  # budget.steps caps the run exactly
+    # Logs: TensorBoard events and CSV per stage, and the episode log.
+    assert list((run / "logs" / "stage_0").glob("events.out.tfevents.*"))
+    assert (run / "logs" / "stage_1" / "progress.csv").exists()
+    assert (run / "logs" / "episodes.csv").read_text().startswith("stage,step,")
+    summary = _summary(run)
+    for key in ("episodes", "completion", "laps_completed", "lap_time_s", "t_ref_s", "ratio", "track", "vehicle",
+                "backend"):
+        assert key in summary
+    assert summary["vehicle"] == "etk800" and summary["backend"] == "simple2d" and summary["track"] == "oval"
+    assert 0.0 <= summary["completion"] <= 1.0 and summary["episodes"] == 1
+    assert summary["train"]["steps"] == 300
+    assert (run / "eval" / "path.png").stat().st_size > 5_000
+    assert (run / "eval" / "trajectories.csv").exists()
+    assert "lap time" in result.stdout and "completion" in result.stdout
+
+
+def test_same_seed_same_run(tmp_path: Path) -> None:
+    """seed=N makes a run reproducible: identical episode logs and evaluation."""
+    logs = []
+    for name in ("a", "b"):
+        run = tmp_path / name
+        result = run_racekit("train", "budget.steps=200", "algo.learning_starts=50", "seed=7", "log.progress_bar=false",
+                             f"hydra.run.dir={run}", cwd=tmp_path)
+        assert result.returncode == 0, result.stderr[-2000:]
+        logs.append((run / "logs" / "episodes.csv").read_text())
+        logs.append((run / "eval" / "trajectories.csv").read_text())
+    assert logs[0] == logs[2] and logs[1] == logs[3]
+
+
+def test_multirun_with_the_joblib_launcher(tmp_path: Path) -> None:
+    sweep = tmp_path / "sweep"
+    result = run_racekit(
+        "train", "-m", "seed=1,2", "budget.steps=150", "algo.learning_starts=50", "log.progress_bar=false",
+        "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={sweep}", cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    members = sorted(p for p in sweep.iterdir() if p.is_dir() and not p.name.startswith("."))
+    assert [m.name for m in members] == ["0", "1"]
+    seeds = set()
+    for member in members:
+        assert _summary(member)["episodes"] == 1
+        seeds.add(json.loads((member / "models" / "progress.json").read_text())["total_steps"])
+        assert "seed=" in (member / ".hydra" / "overrides.yaml").read_text()
+    assert seeds == {150}
+
+
+@pytest.mark.slow
+def test_resume_after_kill_9(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    exe = Path(sys.executable).with_name("racekit")
+    args = [str(exe), "train", "budget.steps=1600", "algo.learning_starts=50", "checkpoint.every_steps=200",
+            "log.progress_bar=false", f"hydra.run.dir={run}"]
+    proc = subprocess.Popen(args, cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    progress_file = run / "models" / "progress.json"
+    deadline = time.time() + 300
+    killed_at = None
+    while time.time() < deadline and proc.poll() is None:
+        if progress_file.exists():
+            progress = json.loads(progress_file.read_text())
+            if progress["total_steps"] >= 400:
+                killed_at = progress["total_steps"]
+                proc.send_signal(signal.SIGKILL)
+                break
+        time.sleep(0.2)
+    proc.wait(timeout=30)
+    assert killed_at is not None, "the run finished or stalled before a checkpoint could be killed"
+    assert not (run / "eval" / "summary.json").exists()
+
+    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "resuming" in result.stdout
+    progress = json.loads(progress_file.read_text())
+    assert progress["finished"] and progress["resumed"] == 1 and progress["total_steps"] == 1600
+    # Continued from the checkpoint, not from zero: the resumed stage's SB3 log starts past the killed step.
+    resumed_logs = sorted((run / "logs").glob("stage_*_resumed1"))
+    assert resumed_logs
+    with open(resumed_logs[0] / "progress.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert rows and int(float(rows[0]["time/total_timesteps"])) > killed_at
+    assert _summary(run)["train"]["steps"] == 1600
+    assert not list((run / "models").glob("ckpt_*")), "in-progress checkpoints are cleaned up after the stage"
+
+
+def test_resume_of_a_finished_run_only_re_evaluates(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    assert run_racekit("train", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false",
+                       f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
+    before = (run / "models" / "stage_1.zip").stat().st_mtime_ns
+    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert (run / "models" / "stage_1.zip").stat().st_mtime_ns == before
+
+
+def test_evaluate_on_another_vehicle(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    assert run_racekit("train", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false",
+                       f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
+    result = run_racekit("evaluate", str(run), "vehicle=bastion", "episodes=2", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    out = run / "eval" / "vehicle=bastion_episodes=2"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["vehicle"] == "bastion" and summary["episodes"] == 2
+    bad = run_racekit("evaluate", str(run), "model=stage_9", cwd=tmp_path)
+    assert bad.returncode == 2 and "stage_9" in bad.stderr and "stage_0" in bad.stderr
+
+
+def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
+    result = run_racekit("list", cwd=tmp_path)
+    assert result.returncode == 0
+    for group in ("backend", "track", "vehicle", "observation", "action", "reward", "termination", "curriculum",
+                  "algo", "experiment"):
+        assert f"{group}  (choose with {group}=NAME)" in result.stdout
+    assert "thesis_speed2  [racekit]" in result.stdout.replace("   ", "  ") or "thesis_speed2" in result.stdout
+    assert "[smooth]" in result.stdout  # the first-party plugin's option and terms
+    one = run_racekit("list", "curriculum", cwd=tmp_path)
+    assert "stages8" in one.stdout and "reward" not in one.stdout.split("\n")[0]
+    assert run_racekit("list", "nonsense", cwd=tmp_path).returncode == 2
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        (["+algo.foo=1"], "algo.foo: unknown key"),
+        (["seed=abc"], "seed:"),
+        (["budget.steps=-5"], "budget.steps"),
+        (["observation.lidar.rays=0"], "observation.lidar.rays"),
+        (["observation.lidar.fov_deg=400"], "observation.lidar.fov_deg"),
+        (["reward=nope"], "reward/nope"),
+        (["reward.speed.type=nope"], "reward.speed.type: unknown reward term 'nope'"),
+        (["algo.batch_sizee=3"], "algo.batch_sizee"),
+        (["vehicle.mass_kg=-3"], "vehicle.mass_kg"),
+        (["track=file", "track.path=/nonexistent/track.npy"], "track.path"),
+        (["track=file"], "track.path"),
+        (["curriculum.stages.0.fraction=1.5"], "curriculum.stages.0.fraction"),
+    ],
+)
+def test_bad_config_exits_2_naming_the_key(tmp_path: Path, overrides: list[str], expected: str) -> None:
+    result = run_racekit("train", *overrides, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert result.returncode == 2, (result.stdout[-1000:], result.stderr[-2000:])
+    assert expected in result.stderr + result.stdout
+    assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        ("# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n10,0,5,5\n", "at least 4 points"),
+        ("# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n100,0,5,5\n100,100,nan,5\n0,100,5,5\n", "NaN"),
+        ("# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n100,0,-1,5\n100,100,5,5\n0,100,5,5\n", "must be > 0, got -1 in row 1 (line 3)"),
+        ("not,a,track\n", "bad.csv"),
+    ],
+)
+def test_malformed_track_file_exits_2_naming_the_file(tmp_path: Path, content: str, expected: str) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    result = run_racekit("train", "track=file", f"track.path={bad}", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert "bad.csv" in result.stderr and expected.lower() in result.stderr.lower()
+    assert "Traceback" not in result.stderr
+
+
+def test_resume_of_something_that_is_not_a_run(tmp_path: Path) -> None:
+    result = run_racekit("train", f"resume={tmp_path}", cwd=tmp_path)
+    assert result.returncode == 2 and "not a racekit run directory" in result.stderr
+
+
+def test_corrupt_checkpoint_record_exits_2(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    assert run_racekit("train", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false",
+                       f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
+    (run / "models" / "progress.json").write_text("{not json")
+    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
+    assert result.returncode == 2 and "progress.json" in result.stderr
