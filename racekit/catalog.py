@@ -6,7 +6,18 @@ from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
 
-GROUPS = ("backend", "track", "vehicle", "observation", "action", "reward", "termination", "curriculum", "algo", "experiment")
+GROUPS = (
+    "backend",
+    "track",
+    "vehicle",
+    "observation",
+    "action",
+    "reward",
+    "termination",
+    "curriculum",
+    "algo",
+    "experiment",
+)
 
 # Config group -> the registry family its options are built from.
 FAMILY_OF_GROUP = {

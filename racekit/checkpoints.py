@@ -20,7 +20,7 @@ from racekit.errors import CheckpointError
 PROGRESS = "progress.json"
 
 
-def atomic_write(path: Path, write: Callable[[Path], None], suffix: str = "") -> None:
+def atomic_write(path: Path, write: Callable[[Path], object], suffix: str = "") -> None:
     """Call ``write(tmp)`` on a temporary file beside ``path``, fsync it and rename it onto ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{suffix}", dir=path.parent)

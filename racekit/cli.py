@@ -71,8 +71,10 @@ def _train_task(cfg: DictConfig) -> float | None:
         (run_dir / "error.json").write_text(json.dumps({"error": traceback.format_exc(), "type": "internal"}))
         raise
     print(format_summary(summary))
-    print(f"run directory: {run_dir}\n  summary: {run_dir / 'eval' / 'summary.json'}\n  figures: "
-          f"{run_dir / 'eval' / 'path.png'}, {run_dir / 'figures' / 'episode_reward.png'}")
+    print(
+        f"run directory: {run_dir}\n  summary: {run_dir / 'eval' / 'summary.json'}\n  figures: "
+        f"{run_dir / 'eval' / 'path.png'}, {run_dir / 'figures' / 'episode_reward.png'}"
+    )
     lap = summary["lap_time_s"]
     return float(lap["best"]) if lap else None
 
@@ -99,7 +101,8 @@ def train_command(args: list[str]) -> int:
     _task_started = False
 
     overrides = _resume_overrides(args)
-    sys.argv = ["racekit train", *searchpath_override(), *overrides]
+    # Appended, not prepended: Hydra's parser takes no flag (-m, --cfg job) after a positional override.
+    sys.argv = ["racekit train", *overrides, *searchpath_override()]
     try:
         _train_task()
     except SystemExit as exc:

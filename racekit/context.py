@@ -73,9 +73,7 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def snapshot(
-    track: Track, state: CarState, hint: np.ndarray | None, previous: Snapshot | None = None
-) -> Snapshot:
+def snapshot(track: Track, state: CarState, hint: np.ndarray | None, previous: Snapshot | None = None) -> Snapshot:
     """Project the cars onto the track and measure them.
 
     Args:

@@ -31,19 +31,30 @@ def run_episodes(spec: ExperimentSpec, policy: Policy, episodes: int, seed: int 
             obs, reward, terminated, truncated, info = env.step(policy(obs))
             ret += reward
             done = terminated or truncated
-            rows.append([
-                episode, info["elapsed"], info["x"], info["y"], info["s"], info["speed"], info["completion"], info["gear"]
-            ])
+            rows.append(
+                [
+                    episode,
+                    info["elapsed"],
+                    info["x"],
+                    info["y"],
+                    info["s"],
+                    info["speed"],
+                    info["completion"],
+                    info["gear"],
+                ]
+            )
         lap = info.get("lap_time")
-        records.append({
-            "episode": episode,
-            "completion": float(min(max(info["completion"], 0.0), 1.0)),
-            "lap_time_s": lap,
-            "termination": info.get("termination", "truncated" if truncated else ""),
-            "return": ret,
-            "steps": len(rows) - 1,
-            "trajectory": rows,
-        })
+        records.append(
+            {
+                "episode": episode,
+                "completion": float(min(max(info["completion"], 0.0), 1.0)),
+                "lap_time_s": lap,
+                "termination": info.get("termination", "truncated" if truncated else ""),
+                "return": ret,
+                "steps": len(rows) - 1,
+                "trajectory": rows,
+            }
+        )
     return records
 
 

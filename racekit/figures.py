@@ -9,10 +9,10 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from racekit.tracks import Track  # noqa: E402
+from racekit.tracks import Track
 
 
 def _draw_track(ax: Any, track: Track) -> None:
@@ -57,7 +57,7 @@ def plot_training(episodes_csv: Path, out: Path) -> None:
         if m.sum() >= 5:
             k = max(1, m.sum() // 20)
             smooth = np.convolve(reward[m], np.ones(k) / k, mode="valid")
-            ax.plot(step[m][k - 1:], smooth, lw=1.5)
+            ax.plot(step[m][k - 1 :], smooth, lw=1.5)
     ax.set_xlabel("training step")
     ax.set_ylabel("episode reward")
     ax.legend(fontsize=8, ncol=4)

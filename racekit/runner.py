@@ -8,9 +8,11 @@ interrupted. ``resume=RUN_DIR`` skips finished stages and continues the one in p
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +45,7 @@ class EpisodeLog(BaseCallback):
         n = self.training_env.num_envs
         self.returns, self.lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
         new = not self.path.exists()
-        self.handle = open(self.path, "a", newline="")
+        self.handle = open(self.path, "a", newline="")  # noqa: SIM115  # open across callbacks, closed at the end
         self.writer = csv.writer(self.handle)
         if new:
             self.writer.writerow(EPISODE_FIELDS)
@@ -55,11 +57,18 @@ class EpisodeLog(BaseCallback):
         for i in np.flatnonzero(self.locals["dones"]):
             info = self.locals["infos"][i]
             lap = info.get("lap_time")
-            self.writer.writerow([
-                self.stage, self.num_timesteps, f"{self.get_fraction():.4f}", f"{self.returns[i]:.4f}",
-                int(self.lengths[i]), f"{info.get('completion', float('nan')):.4f}",
-                "" if lap is None else f"{lap:.3f}", info.get("termination", ""),
-            ])
+            self.writer.writerow(
+                [
+                    self.stage,
+                    self.num_timesteps,
+                    f"{self.get_fraction():.4f}",
+                    f"{self.returns[i]:.4f}",
+                    int(self.lengths[i]),
+                    f"{info.get('completion', float('nan')):.4f}",
+                    "" if lap is None else f"{lap:.3f}",
+                    info.get("termination", ""),
+                ]
+            )
             self.handle.flush()  # a killed run keeps every episode it finished
             self.returns[i], self.lengths[i] = 0.0, 0
         return True
@@ -69,18 +78,19 @@ class EpisodeLog(BaseCallback):
 
 
 class Checkpointer(BaseCallback):
-    """Saves a resumable checkpoint every ``every`` env steps and stops the stage at its step budget."""
+    """Calls ``save(model)`` every ``every`` env steps (a resumable checkpoint)."""
 
-    def __init__(self, save: Any, every: int, stage_start: int, stage_steps: int) -> None:
+    def __init__(self, save: Callable[[BaseAlgorithm], None], every: int) -> None:
         super().__init__()
         self.save, self.every = save, every
-        self.stage_start, self.stage_steps = stage_start, stage_steps
-        self.last = stage_start
+
+    def _on_training_start(self) -> None:
+        self.last = self.num_timesteps
 
     def _on_step(self) -> bool:
         if self.num_timesteps - self.last >= self.every:
             self.last = self.num_timesteps
-            self.save()
+            self.save(self.model)
         return True
 
 
@@ -119,16 +129,15 @@ def train(spec: ExperimentSpec, run_dir: Path) -> dict[str, Any]:
     env = VecMonitor(raw_env)
     model: BaseAlgorithm | None = None
 
-    def save_checkpoint(stage: int) -> None:
+    def save_checkpoint(model: BaseAlgorithm, stage: int) -> None:
         """Model, then replay buffer, then the record naming them: a crash at any point leaves a usable record."""
-        assert model is not None
         steps = model.num_timesteps
         name = f"ckpt_{steps}.zip"
-        atomic_write(models / name, lambda tmp: model.save(tmp), suffix=".zip")
+        atomic_write(models / name, model.save, suffix=".zip")
         replay = None
         if entry.off_policy:
             replay = f"ckpt_{steps}_replay_buffer.pkl"
-            atomic_write(models / replay, lambda tmp: model.save_replay_buffer(tmp), suffix=".pkl")  # type: ignore[attr-defined]
+            atomic_write(models / replay, model.save_replay_buffer, suffix=".pkl")  # type: ignore[attr-defined]
         progress.stage, progress.total_steps = stage, steps
         progress.stage_steps = steps - stage_begin
         progress.checkpoint, progress.replay_buffer = name, replay
@@ -168,10 +177,12 @@ def train(spec: ExperimentSpec, run_dir: Path) -> dict[str, Any]:
             suffix = f"_resumed{progress.resumed}" if progress.resumed else ""
             model.set_logger(configure(str(logs / f"stage_{i}{suffix}"), formats))
             model._last_obs = None  # type: ignore[assignment]  # start fresh episodes at the new stage's fraction
-            callbacks = CallbackList([
-                EpisodeLog(logs / "episodes.csv", i, lambda: raw_env.core.fraction),
-                Checkpointer(lambda i=i: save_checkpoint(i), spec.checkpoint.every_steps, model.num_timesteps, steps),
-            ])
+            callbacks = CallbackList(
+                [
+                    EpisodeLog(logs / "episodes.csv", i, lambda: raw_env.core.fraction),
+                    Checkpointer(functools.partial(save_checkpoint, stage=i), spec.checkpoint.every_steps),
+                ]
+            )
             try:
                 model.learn(
                     total_timesteps=remaining,
@@ -180,13 +191,13 @@ def train(spec: ExperimentSpec, run_dir: Path) -> dict[str, Any]:
                     progress_bar=spec.log.progress_bar and sys.stderr.isatty(),
                 )
             except KeyboardInterrupt:
-                save_checkpoint(i)
+                save_checkpoint(model, i)
                 print(f"\nracekit: interrupted; checkpoint saved. Resume with: racekit train resume={run_dir}")
                 raise
         # The stage's model and buffer, then the record that it is done.
-        atomic_write(stage_model(models, i), lambda tmp: model.save(tmp), suffix=".zip")
+        atomic_write(stage_model(models, i), model.save, suffix=".zip")
         if entry.off_policy:
-            atomic_write(stage_replay(models, i), lambda tmp: model.save_replay_buffer(tmp), suffix=".pkl")  # type: ignore[attr-defined]
+            atomic_write(stage_replay(models, i), model.save_replay_buffer, suffix=".pkl")  # type: ignore[attr-defined]
         progress.completed_stages.append(i)
         progress.stage, progress.stage_steps, progress.fraction = i + 1, 0, None
         progress.total_steps, progress.checkpoint, progress.replay_buffer = model.num_timesteps, None, None
@@ -202,7 +213,11 @@ def train(spec: ExperimentSpec, run_dir: Path) -> dict[str, Any]:
 
     # -- evaluate ----------------------------------------------------------------------------------------------
     summary = evaluate_model(spec, model, run_dir / "eval")
-    summary["train"] = {"steps": int(model.num_timesteps), "wall_time_s": round(train_seconds, 1), "stages": len(stages)}
+    summary["train"] = {
+        "steps": int(model.num_timesteps),
+        "wall_time_s": round(train_seconds, 1),
+        "stages": len(stages),
+    }
     (run_dir / "eval" / "summary.json").write_text(json.dumps(summary, indent=2))
     try:
         from racekit.figures import plot_training

@@ -194,7 +194,17 @@ class ExperimentSpec(Section):
 
 
 _STRUCTURAL = {
-    "name", "seed", "n_envs", "device", "resume", "budget", "env", "curriculum", "eval", "checkpoint", "log",
+    "name",
+    "seed",
+    "n_envs",
+    "device",
+    "resume",
+    "budget",
+    "env",
+    "curriculum",
+    "eval",
+    "checkpoint",
+    "log",
 }
 
 

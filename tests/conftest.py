@@ -16,7 +16,9 @@ REPO = Path(__file__).resolve().parents[1]
 TINY = ["budget.steps=300", "algo.learning_starts=50", "log.progress_bar=false", "eval.episodes=1"]
 
 
-def run_racekit(*args: str, cwd: Path, timeout: float = 600, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+def run_racekit(
+    *args: str, cwd: Path, timeout: float = 600, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
     """Run the installed ``racekit`` console script (the real CLI, as a user runs it)."""
     full_env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1", **(env or {})}
     exe = Path(sys.executable).with_name("racekit")

@@ -40,8 +40,17 @@ def test_tiny_training_run_writes_the_contracted_run_directory(tmp_path: Path) -
     assert (run / "logs" / "stage_1" / "progress.csv").exists()
     assert (run / "logs" / "episodes.csv").read_text().startswith("stage,step,")
     summary = _summary(run)
-    for key in ("episodes", "completion", "laps_completed", "lap_time_s", "t_ref_s", "ratio", "track", "vehicle",
-                "backend"):
+    for key in (
+        "episodes",
+        "completion",
+        "laps_completed",
+        "lap_time_s",
+        "t_ref_s",
+        "ratio",
+        "track",
+        "vehicle",
+        "backend",
+    ):
         assert key in summary
     assert summary["vehicle"] == "etk800" and summary["backend"] == "simple2d" and summary["track"] == "oval"
     assert 0.0 <= summary["completion"] <= 1.0 and summary["episodes"] == 1
@@ -56,8 +65,15 @@ def test_same_seed_same_run(tmp_path: Path) -> None:
     logs = []
     for name in ("a", "b"):
         run = tmp_path / name
-        result = run_racekit("train", "budget.steps=200", "algo.learning_starts=50", "seed=7", "log.progress_bar=false",
-                             f"hydra.run.dir={run}", cwd=tmp_path)
+        result = run_racekit(
+            "train",
+            "budget.steps=200",
+            "algo.learning_starts=50",
+            "seed=7",
+            "log.progress_bar=false",
+            f"hydra.run.dir={run}",
+            cwd=tmp_path,
+        )
         assert result.returncode == 0, result.stderr[-2000:]
         logs.append((run / "logs" / "episodes.csv").read_text())
         logs.append((run / "eval" / "trajectories.csv").read_text())
@@ -67,8 +83,16 @@ def test_same_seed_same_run(tmp_path: Path) -> None:
 def test_multirun_with_the_joblib_launcher(tmp_path: Path) -> None:
     sweep = tmp_path / "sweep"
     result = run_racekit(
-        "train", "-m", "seed=1,2", "budget.steps=150", "algo.learning_starts=50", "log.progress_bar=false",
-        "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={sweep}", cwd=tmp_path,
+        "train",
+        "-m",
+        "seed=1,2",
+        "budget.steps=150",
+        "algo.learning_starts=50",
+        "log.progress_bar=false",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        f"hydra.sweep.dir={sweep}",
+        cwd=tmp_path,
     )
     assert result.returncode == 0, result.stderr[-3000:]
     members = sorted(p for p in sweep.iterdir() if p.is_dir() and not p.name.startswith("."))
@@ -85,10 +109,22 @@ def test_multirun_with_the_joblib_launcher(tmp_path: Path) -> None:
 def test_resume_after_kill_9(tmp_path: Path) -> None:
     run = tmp_path / "run"
     exe = Path(sys.executable).with_name("racekit")
-    args = [str(exe), "train", "budget.steps=1600", "algo.learning_starts=50", "checkpoint.every_steps=200",
-            "log.progress_bar=false", f"hydra.run.dir={run}"]
-    proc = subprocess.Popen(args, cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = [
+        str(exe),
+        "train",
+        "budget.steps=1600",
+        "algo.learning_starts=50",
+        "checkpoint.every_steps=200",
+        "log.progress_bar=false",
+        f"hydra.run.dir={run}",
+    ]
+    proc = subprocess.Popen(
+        args,
+        cwd=tmp_path,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     progress_file = run / "models" / "progress.json"
     deadline = time.time() + 300
     killed_at = None
@@ -121,8 +157,17 @@ def test_resume_after_kill_9(tmp_path: Path) -> None:
 
 def test_resume_of_a_finished_run_only_re_evaluates(tmp_path: Path) -> None:
     run = tmp_path / "run"
-    assert run_racekit("train", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false",
-                       f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
+    assert (
+        run_racekit(
+            "train",
+            "budget.steps=120",
+            "algo.learning_starts=50",
+            "log.progress_bar=false",
+            f"hydra.run.dir={run}",
+            cwd=tmp_path,
+        ).returncode
+        == 0
+    )
     before = (run / "models" / "stage_1.zip").stat().st_mtime_ns
     result = run_racekit("train", f"resume={run}", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
@@ -131,8 +176,17 @@ def test_resume_of_a_finished_run_only_re_evaluates(tmp_path: Path) -> None:
 
 def test_evaluate_on_another_vehicle(tmp_path: Path) -> None:
     run = tmp_path / "run"
-    assert run_racekit("train", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false",
-                       f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
+    assert (
+        run_racekit(
+            "train",
+            "budget.steps=120",
+            "algo.learning_starts=50",
+            "log.progress_bar=false",
+            f"hydra.run.dir={run}",
+            cwd=tmp_path,
+        ).returncode
+        == 0
+    )
     result = run_racekit("evaluate", str(run), "vehicle=bastion", "episodes=2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     out = run / "eval" / "vehicle=bastion_episodes=2"
@@ -145,8 +199,18 @@ def test_evaluate_on_another_vehicle(tmp_path: Path) -> None:
 def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
     result = run_racekit("list", cwd=tmp_path)
     assert result.returncode == 0
-    for group in ("backend", "track", "vehicle", "observation", "action", "reward", "termination", "curriculum",
-                  "algo", "experiment"):
+    for group in (
+        "backend",
+        "track",
+        "vehicle",
+        "observation",
+        "action",
+        "reward",
+        "termination",
+        "curriculum",
+        "algo",
+        "experiment",
+    ):
         assert f"{group}  (choose with {group}=NAME)" in result.stdout
     assert "thesis_speed2  [racekit]" in result.stdout.replace("   ", "  ") or "thesis_speed2" in result.stdout
     assert "[smooth]" in result.stdout  # the first-party plugin's option and terms
@@ -184,7 +248,10 @@ def test_bad_config_exits_2_naming_the_key(tmp_path: Path, overrides: list[str],
     [
         ("# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n10,0,5,5\n", "at least 4 points"),
         ("# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n100,0,5,5\n100,100,nan,5\n0,100,5,5\n", "NaN"),
-        ("# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n100,0,-1,5\n100,100,5,5\n0,100,5,5\n", "must be > 0, got -1 in row 1 (line 3)"),
+        (
+            "# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n100,0,-1,5\n100,100,5,5\n0,100,5,5\n",
+            "must be > 0, got -1 in row 1 (line 3)",
+        ),
         ("not,a,track\n", "bad.csv"),
     ],
 )
@@ -204,8 +271,17 @@ def test_resume_of_something_that_is_not_a_run(tmp_path: Path) -> None:
 
 def test_corrupt_checkpoint_record_exits_2(tmp_path: Path) -> None:
     run = tmp_path / "run"
-    assert run_racekit("train", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false",
-                       f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
+    assert (
+        run_racekit(
+            "train",
+            "budget.steps=120",
+            "algo.learning_starts=50",
+            "log.progress_bar=false",
+            f"hydra.run.dir={run}",
+            cwd=tmp_path,
+        ).returncode
+        == 0
+    )
     (run / "models" / "progress.json").write_text("{not json")
     result = run_racekit("train", f"resume={run}", cwd=tmp_path)
     assert result.returncode == 2 and "progress.json" in result.stderr

@@ -30,10 +30,21 @@ def test_every_group_has_options() -> None:
 
 def test_the_thesis_options_exist() -> None:
     names = set(ALL_OPTIONS)
-    for needed in [("reward", "thesis_speed2"), ("curriculum", "stages8"), ("curriculum", "progressive"),
-                   ("curriculum", "none"), ("observation", "thesis"), ("action", "thesis"), ("algo", "sac"),
-                   ("algo", "ppo"), ("algo", "td3"), ("experiment", "thesis"), ("track", "reinvent2018"),
-                   ("track", "reinvent2018_2020"), ("track", "oval")]:
+    for needed in [
+        ("reward", "thesis_speed2"),
+        ("curriculum", "stages8"),
+        ("curriculum", "progressive"),
+        ("curriculum", "none"),
+        ("observation", "thesis"),
+        ("action", "thesis"),
+        ("algo", "sac"),
+        ("algo", "ppo"),
+        ("algo", "td3"),
+        ("experiment", "thesis"),
+        ("track", "reinvent2018"),
+        ("track", "reinvent2018_2020"),
+        ("track", "oval"),
+    ]:
         assert needed in names
 
 
@@ -47,7 +58,7 @@ def test_option_composes_validates_and_builds(group: str, name: str) -> None:
     env = RaceEnv(spec)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
-    obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+    obs, reward, _terminated, _truncated, _ = env.step(env.action_space.sample())
     assert np.isfinite(reward) and env.observation_space.contains(obs)
     venv = RaceVecEnv(spec, n_envs=2, seed=0)
     venv.reset()

@@ -47,8 +47,16 @@ def test_folder_plugin_adds_an_option_and_a_term(tmp_path: Path) -> None:
     assert "alive  [alive]" in listing.stdout.replace("  ", " ").replace(" [", "  [") or "[alive]" in listing.stdout
     assert "alive_bonus" in listing.stdout and "A constant bonus per step" in listing.stdout
     run = tmp_path / "run"
-    result = run_racekit("train", "reward=alive", "budget.steps=100", "algo.learning_starts=50",
-                         "log.progress_bar=false", f"hydra.run.dir={run}", cwd=tmp_path, env=env)
+    result = run_racekit(
+        "train",
+        "reward=alive",
+        "budget.steps=100",
+        "algo.learning_starts=50",
+        "log.progress_bar=false",
+        f"hydra.run.dir={run}",
+        cwd=tmp_path,
+        env=env,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     # Every step of the evaluation lap earned exactly the plugin's bonus; a failing last step (when: no_failure)
     # earns the termination's penalty instead.
@@ -76,11 +84,13 @@ def test_a_broken_plugin_names_itself(tmp_path: Path) -> None:
 def test_a_plugin_cannot_take_a_builtin_name(tmp_path: Path) -> None:
     folder = tmp_path / "plugins" / "thief"
     folder.mkdir(parents=True)
-    (folder / "plugin.py").write_text(textwrap.dedent('''
+    (folder / "plugin.py").write_text(
+        textwrap.dedent('''
         from racekit.rewards import REWARDS
         @REWARDS.register("speed_squared")
         def mine(params, world):
             """Not allowed."""
-    '''))
+    ''')
+    )
     result = run_racekit("list", cwd=tmp_path, env={"RACEKIT_PLUGIN_PATH": str(tmp_path / "plugins")})
     assert result.returncode == 2 and "already registered by racekit" in result.stderr

@@ -49,11 +49,40 @@ class Simple2DParams(Params):
 
 
 # Indices into the packed constant vector handed to the kernel (numba cannot take a pydantic model).
-_C_FIELDS = (
-    "m iz lf lr h mu tb tc te rw final eff max_torque max_power idle redline up down "
-    "brake_max brake_front drive_front drag lift crr steer_max steer_rate tau_s tau_t tau_b vmax blend_lo blend_hi"
-).split()
-_C = {name: i for i, name in enumerate(_C_FIELDS)}
+_C_FIELDS = [
+    "m",
+    "iz",
+    "lf",
+    "lr",
+    "h",
+    "mu",
+    "tb",
+    "tc",
+    "te",
+    "rw",
+    "final",
+    "eff",
+    "max_torque",
+    "max_power",
+    "idle",
+    "redline",
+    "up",
+    "down",
+    "brake_max",
+    "brake_front",
+    "drive_front",
+    "drag",
+    "lift",
+    "crr",
+    "steer_max",
+    "steer_rate",
+    "tau_s",
+    "tau_t",
+    "tau_b",
+    "vmax",
+    "blend_lo",
+    "blend_hi",
+]
 
 
 def pack_constants(vehicle: VehicleParams, params: Simple2DParams) -> np.ndarray:
@@ -111,11 +140,29 @@ def _magic_formula(alpha: float, b: float, c: float, e: float) -> float:
 
 @numba.njit(cache=True)
 def _advance(
-    x: np.ndarray, y: np.ndarray, yaw: np.ndarray, vx: np.ndarray, vy: np.ndarray, r: np.ndarray,
-    steer: np.ndarray, throttle: np.ndarray, brake: np.ndarray, gear: np.ndarray, rpm: np.ndarray,
-    wheel_speed: np.ndarray, ax_prev: np.ndarray, pitch: np.ndarray,
-    cmd_throttle: np.ndarray, cmd_brake: np.ndarray, cmd_steer: np.ndarray,
-    k: np.ndarray, ratios: np.ndarray, curve_rpm: np.ndarray, curve_frac: np.ndarray, n_sub: int, dt: float,
+    x: np.ndarray,
+    y: np.ndarray,
+    yaw: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    r: np.ndarray,
+    steer: np.ndarray,
+    throttle: np.ndarray,
+    brake: np.ndarray,
+    gear: np.ndarray,
+    rpm: np.ndarray,
+    wheel_speed: np.ndarray,
+    ax_prev: np.ndarray,
+    pitch: np.ndarray,
+    cmd_throttle: np.ndarray,
+    cmd_brake: np.ndarray,
+    cmd_steer: np.ndarray,
+    k: np.ndarray,
+    ratios: np.ndarray,
+    curve_rpm: np.ndarray,
+    curve_frac: np.ndarray,
+    n_sub: int,
+    dt: float,
 ) -> None:  # pragma: no cover - compiled
     m, iz, lf, lr, h = k[0], k[1], k[2], k[3], k[4]
     mu, tb, tc, te, rw = k[5], k[6], k[7], k[8], k[9]
@@ -231,6 +278,7 @@ class Simple2DBackend:
         self._curve_rpm = np.ascontiguousarray(curve[:, 0])
         self._curve_frac = np.ascontiguousarray(curve[:, 1])
         self._ax = np.zeros(n)
+        self._rpm_per_mps = 60.0 / (2.0 * math.pi * vehicle.wheel_radius_m) * vehicle.gearbox.final_drive
 
     def place(self, index: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray) -> None:
         st = self.state
@@ -239,25 +287,43 @@ class Simple2DBackend:
         for name in ("vy", "yaw_rate", "steer", "throttle", "brake", "damage"):
             getattr(st, name)[index] = 0.0
         self._ax[index] = 0.0
-        st.gear[index] = self._gear_for(np.asarray(speed, dtype=np.float64))
-        st.rpm[index] = self.vehicle.engine.idle_rpm
+        speed = np.broadcast_to(np.asarray(speed, dtype=np.float64), np.shape(index) or (1,))
+        gear = self._gear_for(speed)
+        st.gear[index] = gear
+        st.rpm[index] = np.maximum(speed * self._rpm_per_mps * self._ratios[gear - 1], self.vehicle.engine.idle_rpm)
         st.wheel_speed[index] = speed
 
     def _gear_for(self, speed: np.ndarray) -> np.ndarray:
         """The highest gear that keeps the engine above its downshift speed, so a flying start pulls."""
-        rpm_per_mps = 60.0 / (2.0 * math.pi * self.vehicle.wheel_radius_m) * self.vehicle.gearbox.final_drive
-        rpm = speed[..., None] * rpm_per_mps * self._ratios[None, :]
+        rpm = speed[..., None] * self._rpm_per_mps * self._ratios[None, :]
         ok = rpm >= self.vehicle.gearbox.shift_down_rpm
         return np.where(ok.any(axis=-1), ok.sum(axis=-1), 1).astype(np.int64)
 
     def advance(self, controls: Controls, duration: float) -> None:
-        n_sub = max(1, int(round(duration / self.params.dt)))
+        n_sub = max(1, round(duration / self.params.dt))
         st = self.state
         _advance(
-            st.x, st.y, st.yaw, st.vx, st.vy, st.yaw_rate, st.steer, st.throttle, st.brake, st.gear, st.rpm,
-            st.wheel_speed, self._ax, st.pitch,
+            st.x,
+            st.y,
+            st.yaw,
+            st.vx,
+            st.vy,
+            st.yaw_rate,
+            st.steer,
+            st.throttle,
+            st.brake,
+            st.gear,
+            st.rpm,
+            st.wheel_speed,
+            self._ax,
+            st.pitch,
             np.ascontiguousarray(controls.throttle, dtype=np.float64),
             np.ascontiguousarray(controls.brake, dtype=np.float64),
             np.ascontiguousarray(controls.steer, dtype=np.float64),
-            self._constants, self._ratios, self._curve_rpm, self._curve_frac, n_sub, duration / n_sub,
+            self._constants,
+            self._ratios,
+            self._curve_rpm,
+            self._curve_frac,
+            n_sub,
+            duration / n_sub,
         )

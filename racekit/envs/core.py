@@ -15,8 +15,7 @@ from gymnasium import spaces
 
 from racekit.actions import ACTIONS, ActionMap
 from racekit.backends import BACKENDS, Backend
-from racekit.context import Snapshot, StepContext, snapshot
-from racekit.context import World
+from racekit.context import Snapshot, StepContext, World, snapshot
 from racekit.observations import OBSERVATIONS
 from racekit.rewards import REWARDS
 from racekit.spec import ExperimentSpec, RandomStart
@@ -69,7 +68,9 @@ class RaceCore:
         self.vehicle = spec.vehicle
         self.dt = 1.0 / spec.env.action_hz
         self.world = World(self.track, self.vehicle, self.dt)
-        self.backend: Backend = BACKENDS.get(spec.backend.type).factory(spec.backend.params, self.track, self.vehicle, n)
+        self.backend: Backend = BACKENDS.get(spec.backend.type).factory(
+            spec.backend.params, self.track, self.vehicle, n
+        )
         self.observers = [OBSERVATIONS.get(c.type).factory(c.params, self.world) for c in spec.observation.values()]
         self.action_map: ActionMap = ACTIONS.get(spec.action.type).factory(spec.action.params, self.world, n)
         self.rewards = [REWARDS.get(c.type).factory(c.params, self.world) for c in spec.reward.values()]
@@ -94,7 +95,11 @@ class RaceCore:
     # -- stage -------------------------------------------------------------------------------------------------
 
     def set_stage(
-        self, fraction: float, increment: float = 0.0, final_fraction: float = 1.0, random_start: RandomStart | None = None
+        self,
+        fraction: float,
+        increment: float = 0.0,
+        final_fraction: float = 1.0,
+        random_start: RandomStart | None = None,
     ) -> None:
         """Episodes from now on end successfully after ``fraction`` of a lap, starting as ``random_start`` says
         (None: at the start line, on the centre line, heading along it)."""

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 import gymnasium as gym
+import numpy as np
 
 from racekit.envs.core import RaceCore
 from racekit.spec import ExperimentSpec
@@ -50,7 +50,7 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
     - v0: first version.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata = {"render_modes": []}  # noqa: RUF012  # gymnasium declares it as a plain attribute
 
     def __init__(
         self,
@@ -73,11 +73,15 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
     def track(self) -> Any:
         return self.core.track
 
-    def set_stage(self, fraction: float, increment: float = 0.0, final_fraction: float = 1.0, random_start: Any = None) -> None:
+    def set_stage(
+        self, fraction: float, increment: float = 0.0, final_fraction: float = 1.0, random_start: Any = None
+    ) -> None:
         """See :meth:`RaceCore.set_stage`; takes effect at the next reset."""
         self.core.set_stage(fraction, increment, final_fraction, random_start)
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         obs = self.core.reset(seed=seed)
         return obs[0], self._info()

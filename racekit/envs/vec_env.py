@@ -27,7 +27,9 @@ class RaceVecEnv(VecEnv):
         self._actions: np.ndarray | None = None
         self._obs: np.ndarray | None = None
 
-    def set_stage(self, fraction: float, increment: float = 0.0, final_fraction: float = 1.0, random_start: Any = None) -> None:
+    def set_stage(
+        self, fraction: float, increment: float = 0.0, final_fraction: float = 1.0, random_start: Any = None
+    ) -> None:
         self.core.set_stage(fraction, increment, final_fraction, random_start)
 
     def reset(self) -> np.ndarray:
@@ -77,7 +79,7 @@ class RaceVecEnv(VecEnv):
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
         return [False] * len(self._indices(indices))
 
-    def _indices(self, indices: None | int | Iterable[int]) -> Sequence[int]:
+    def _indices(self, indices: int | Iterable[int] | None) -> Sequence[int]:
         if indices is None:
             return range(self.num_envs)
         if isinstance(indices, int):

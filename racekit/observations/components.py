@@ -14,8 +14,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from racekit.context import StepContext
-from racekit.context import World
+from racekit.context import StepContext, World
 from racekit.registry import Params, Registry
 from racekit.sensors.lidar import LidarGrid, cast_rays
 
@@ -104,7 +103,8 @@ def centreline_speed(params: SpeedParams, world: World) -> ObservationComponent:
     return _scalar(-bound, bound, lambda ctx: ctx.after.centreline_speed * k)
 
 
-ELECTRICS = ("rpm", "gear", "throttle", "brake", "steering", "wheel_speed")
+Electric = Literal["rpm", "gear", "throttle", "brake", "steering", "wheel_speed"]
+ELECTRICS: tuple[Electric, ...] = ("rpm", "gear", "throttle", "brake", "steering", "wheel_speed")
 
 
 class ElectricsParams(Scaled):
@@ -114,7 +114,7 @@ class ElectricsParams(Scaled):
         fields: any of rpm, gear, throttle, brake, steering, wheel_speed.
     """
 
-    fields: list[Literal["rpm", "gear", "throttle", "brake", "steering", "wheel_speed"]] = list(ELECTRICS)
+    fields: list[Electric] = Field(default_factory=lambda: list(ELECTRICS))
 
     @model_validator(mode="after")
     def _nonempty(self) -> ElectricsParams:

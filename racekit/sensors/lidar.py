@@ -37,9 +37,7 @@ class LidarGrid:
         self.cell_start, self.cell_items = _bucket(segments, lo, self.cell_size, self.nx, self.ny)
 
 
-def _bucket(
-    segments: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: int
-) -> tuple[np.ndarray, np.ndarray]:
+def _bucket(segments: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     """CSR lists of the segments whose bounding box touches each cell (conservative: never misses a hit)."""
     lo = np.floor((np.minimum(segments[:, :2], segments[:, 2:]) - origin) / cell).astype(np.int64)
     hi = np.floor((np.maximum(segments[:, :2], segments[:, 2:]) - origin) / cell).astype(np.int64)
@@ -75,18 +73,40 @@ def cast_rays(
     """
     out = np.empty((x.shape[0], angles.shape[0]), dtype=np.float32)
     _cast(
-        grid.segments, grid.cell_start, grid.cell_items, grid.origin[0], grid.origin[1], grid.cell_size,
-        grid.nx, grid.ny, np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
-        np.ascontiguousarray(yaw, dtype=np.float64), np.ascontiguousarray(angles, dtype=np.float64),
-        float(max_range), out,
+        grid.segments,
+        grid.cell_start,
+        grid.cell_items,
+        grid.origin[0],
+        grid.origin[1],
+        grid.cell_size,
+        grid.nx,
+        grid.ny,
+        np.ascontiguousarray(x, dtype=np.float64),
+        np.ascontiguousarray(y, dtype=np.float64),
+        np.ascontiguousarray(yaw, dtype=np.float64),
+        np.ascontiguousarray(angles, dtype=np.float64),
+        float(max_range),
+        out,
     )
     return out
 
 
 @numba.njit(cache=True)
 def _cast(
-    seg: np.ndarray, start: np.ndarray, items: np.ndarray, gx0: float, gy0: float, cell: float, nx: int, ny: int,
-    xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, angles: np.ndarray, max_range: float, out: np.ndarray,
+    seg: np.ndarray,
+    start: np.ndarray,
+    items: np.ndarray,
+    gx0: float,
+    gy0: float,
+    cell: float,
+    nx: int,
+    ny: int,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    yaws: np.ndarray,
+    angles: np.ndarray,
+    max_range: float,
+    out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     big = 1e300
     for i in range(xs.shape[0]):
@@ -122,8 +142,8 @@ def _cast(
                     out[i, j] = best
                     continue
                 t0 = t_lo + 1e-9
-            cx = int(math.floor(lx + dx * t0))
-            cy = int(math.floor(ly + dy * t0))
+            cx = math.floor(lx + dx * t0)
+            cy = math.floor(ly + dy * t0)
             cx = min(max(cx, 0), nx - 1)
             cy = min(max(cy, 0), ny - 1)
             step_x = 1 if dx > 0.0 else -1

@@ -14,8 +14,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from racekit.context import StepContext
-from racekit.context import World
+from racekit.context import StepContext, World
 from racekit.registry import Params, Registry
 
 Kind = Literal["failure", "success", "truncation"]

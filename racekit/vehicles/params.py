@@ -7,6 +7,7 @@ optimal-control problem, so "the same car" means the same numbers everywhere.
 
 from __future__ import annotations
 
+import itertools
 from typing import Literal
 
 from pydantic import Field, model_validator
@@ -47,14 +48,16 @@ class Engine(Params):
     max_torque_nm: float = Field(gt=0.0)
     idle_rpm: float = Field(800.0, gt=0.0)
     redline_rpm: float = Field(6500.0, gt=0.0)
-    torque_curve: list[tuple[float, float]] = [(800.0, 0.6), (2000.0, 0.95), (4000.0, 1.0), (6500.0, 0.8)]
+    torque_curve: list[tuple[float, float]] = Field(
+        default_factory=lambda: [(800.0, 0.6), (2000.0, 0.95), (4000.0, 1.0), (6500.0, 0.8)]
+    )
 
     @model_validator(mode="after")
     def _check(self) -> Engine:
         if self.redline_rpm <= self.idle_rpm:
             raise ValueError("redline_rpm must be above idle_rpm")
         rpms = [p[0] for p in self.torque_curve]
-        if len(rpms) < 2 or any(b <= a for a, b in zip(rpms, rpms[1:], strict=False)):
+        if len(rpms) < 2 or any(b <= a for a, b in itertools.pairwise(rpms)):
             raise ValueError("torque_curve needs at least 2 points with increasing rpm")
         if any(not 0.0 <= p[1] <= 1.0 for p in self.torque_curve):
             raise ValueError("torque_curve fractions must be in [0, 1]")

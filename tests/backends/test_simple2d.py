@@ -13,6 +13,7 @@
   negative, the car stops, and speed never rises while braking except by what the still-open (lagged) throttle
   can push; with the throttle actuator closed, braking never raises the speed at all.
 - Steady circles at low lateral acceleration: yaw rate = v / R with R = wheelbase / tan(delta), within 2 %.
+- A flying start reads the engine speed of its speed and gear.
 """
 
 from __future__ import annotations
@@ -274,3 +275,13 @@ def test_steady_circle_yaw_rate(track: Track, name: str, lateral_accel: float) -
     assert np.ptp(ratio) < 0.01, "steady state"
     curvature = float(np.sum(np.diff(np.unwrap(yaw)))) / path
     assert curvature * radius == pytest.approx(1.0, rel=0.02)
+
+
+def test_flying_start_reports_the_engine_speed_of_its_gear(track: Track) -> None:
+    v = _vehicle("etk800")
+    backend = _backend(track, v, np.array([20.0]))
+    st = backend.state
+    rpm_per_mps = 60.0 / (2.0 * math.pi * v.wheel_radius_m) * v.gearbox.final_drive
+    expected = max(20.0 * rpm_per_mps * v.gearbox.ratios[int(st.gear[0]) - 1], v.engine.idle_rpm)
+    assert expected == pytest.approx(3044.5, abs=1.0)  # 4th gear at 20 m/s: what the first 10 ms step reports
+    assert st.rpm[0] == pytest.approx(expected, rel=1e-9)

@@ -24,8 +24,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import racekit  # noqa: F401  (registers racekit/Race-v0)
 from racekit.catalog import options
 from racekit.config import load_spec
-from racekit.envs import RaceEnv, RaceVecEnv
-from racekit.spec import RandomStart
+from racekit.envs import RaceCore, RaceEnv, RaceVecEnv
+from racekit.spec import ExperimentSpec, RandomStart
 
 BACKENDS = [o.name for o in options("backend")]
 TRACKS = [o.name for o in options("track")]
@@ -76,62 +76,71 @@ def _random_steps(env: RaceEnv, steps: int, seed: int) -> int:
     return ended
 
 
+def _obs_size(spec: ExperimentSpec) -> int:
+    sizes = {"lidar": lambda p: p.rays, "electrics": lambda p: len(p.fields)}
+    return sum(sizes.get(c.type, lambda p: 1)(c.params) for c in spec.observation.values())
+
+
 @pytest.mark.parametrize("overrides", CASES)
 def test_env_checkers(overrides: list[str]) -> None:
     spec = load_spec(overrides)
     env = RaceEnv(spec)
     assert env.observation_space.dtype == np.float32
-    assert env.observation_space.shape == (sum(c.params.rays if c.type == "lidar" else 0 for c in
-                                               spec.observation.values()) + 10,)
+    assert env.observation_space.shape == (_obs_size(spec),)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        gym_check_env(env, skip_render_check=True)
-    messages = [str(w.message) for w in caught if "gymnasium" in (w.filename or "") or "env_checker" in w.filename]
+        gym_check_env(env, skip_render_check=True)  # the env has no render modes yet: nothing to render
+    messages = [str(w.message) for w in caught]
     assert not messages, messages
     sb3_check_env(env, warn=True)
     _random_steps(env, 40, seed=1)
 
 
-def test_observation_layout_is_the_thesis() -> None:
-    """The shape assertion above relies on the thesis observation: 10 scalars + the LiDAR rays."""
-    spec = load_spec([])
-    sizes = {name: c.type for name, c in spec.observation.items()}
-    assert sizes == {
-        "heading_error": "heading_error", "elevation_angle": "elevation_angle", "speed": "speed",
-        "electrics": "electrics", "lidar": "lidar", "centreline_speed": "centreline_speed",
-    }
-    assert len(spec.observation["electrics"].params.fields) == 6  # 1 + 1 + 1 + 6 + 1 = 10 scalars
+def test_default_observation_size() -> None:
+    """The thesis's table 1: heading, elevation, speed, 6 electrics, 31 LiDAR rays, centre-line speed."""
+    assert _obs_size(load_spec([])) == 1 + 1 + 1 + 6 + 31 + 1
 
 
 def test_vec_env_steps_and_auto_resets() -> None:
     spec = load_spec(["track=oval"])
-    vec = RaceVecEnv(spec, n_envs=4, seed=0)
+    n = 4
     # A short lap fraction (about 8 m) and a flying start, so every car finishes or crashes within the 50 steps.
-    vec.set_stage(0.01, random_start=RandomStart(enabled=True, lateral_m=2.5, heading_deg=30.0, speed_mps=15.0))
+    stage = (0.01, RandomStart(enabled=True, lateral_m=2.5, heading_deg=30.0, speed_mps=15.0))
+    vec = RaceVecEnv(spec, n_envs=n, seed=0)
+    vec.set_stage(stage[0], random_start=stage[1])
+    # A twin core driven in lockstep: what the cars' observations are before and after the auto-reset.
+    twin = RaceCore(spec, n=n, seed=0)
+    twin.set_stage(stage[0], random_start=stage[1])
     vec.action_space.seed(0)
     obs = vec.reset()
-    assert obs.shape == (4, *vec.observation_space.shape) and obs.dtype == np.float32
-    done_count = np.zeros(4, dtype=int)
+    np.testing.assert_array_equal(obs, twin.reset())
+    assert obs.shape == (n, *vec.observation_space.shape) and obs.dtype == np.float32
+    done_count = np.zeros(n, dtype=int)
     for _ in range(50):
-        actions = np.stack([vec.action_space.sample() for _ in range(4)])
+        actions = np.stack([vec.action_space.sample() for _ in range(n)])
         obs, rewards, dones, infos = vec.step(actions)
-        assert obs.shape == (4, *vec.observation_space.shape) and rewards.shape == (4,) and dones.shape == (4,)
+        expected = twin.step(actions)
+        expected_done = expected.terminated | expected.truncated
+        np.testing.assert_array_equal(dones, expected_done)
+        np.testing.assert_array_equal(rewards, expected.reward.astype(np.float32))
+        assert obs.shape == (n, *vec.observation_space.shape) and rewards.shape == (n,) and dones.shape == (n,)
         assert all(vec.observation_space.contains(o) for o in obs)
         assert np.all(np.isfinite(rewards))
-        for i in range(4):
-            if dones[i]:
-                done_count[i] += 1
-                terminal = infos[i]["terminal_observation"]
-                assert vec.observation_space.contains(terminal)
-                assert not np.array_equal(terminal, obs[i]), "the returned observation is the new episode's"
-                assert infos[i]["termination"] in spec.termination
-                assert infos[i]["TimeLimit.truncated"] == (infos[i]["termination"] == "timeout")
-                # Auto-reset: the car starts over (no steps, no distance) at the flying-start speed.
-                assert vec.core.steps[i] == 0 and vec.core.snap.distance[i] == 0.0
-                assert vec.core.backend.state.vx[i] == pytest.approx(15.0)
-            else:
-                assert "terminal_observation" not in infos[i]
-                assert vec.core.steps[i] > 0
+        for i in np.flatnonzero(dones):
+            done_count[i] += 1
+            terminal = infos[i]["terminal_observation"]
+            np.testing.assert_array_equal(terminal, expected.obs[i])  # the last step's, not the new episode's
+            assert vec.observation_space.contains(terminal)
+            assert infos[i]["termination"] == expected.reason[i] and infos[i]["termination"] in spec.termination
+            assert infos[i]["TimeLimit.truncated"] == bool(expected.truncated[i])
+            # Auto-reset: the car starts over (no steps, no distance) at the flying-start speed.
+            assert vec.core.steps[i] == 0 and vec.core.snap.distance[i] == 0.0
+            assert vec.core.backend.state.vx[i] == pytest.approx(15.0)
+        for i in np.flatnonzero(~dones):
+            assert "terminal_observation" not in infos[i]
+            assert vec.core.steps[i] > 0
+        twin_obs = twin.reset(np.flatnonzero(expected_done)) if expected_done.any() else expected.obs
+        np.testing.assert_array_equal(obs, twin_obs)
     assert np.all(done_count >= 2), done_count
     vec.close()
 

@@ -122,7 +122,9 @@ def test_shipped_reward_config_is_the_thesis(spec: ExperimentSpec) -> None:
     """The numbers the hand computations below assume are the ones the shipped config sets."""
     r = spec.reward
     assert [(name, c.type) for name, c in r.items()] == [
-        ("speed", "speed_squared"), ("steer", "steering_rate"), ("crash", "crash"),
+        ("speed", "speed_squared"),
+        ("steer", "steering_rate"),
+        ("crash", "crash"),
     ]
     assert (r["speed"].params.alpha, r["speed"].params.weight, r["speed"].params.when) == (ALPHA, 1.0, "no_failure")
     steer = r["steer"].params
@@ -198,7 +200,9 @@ def test_eq10_never_exceeds_half_the_speed_reward(world: World, track: Track) ->
 )
 def test_when_masks(world: World, track: Track, when: str, expected: list[float]) -> None:
     ctx = _ctx(
-        track, _snap(4, centreline_speed=np.full(4, 10.0)), failed=[False, True, False, True],
+        track,
+        _snap(4, centreline_speed=np.full(4, 10.0)),
+        failed=[False, True, False, True],
         truncated=[False, False, True, True],
     )
     np.testing.assert_array_equal(_term("speed_squared", world, when=when)(ctx), expected)
@@ -211,6 +215,23 @@ def test_weight_scales_and_crash_unmasked(world: World, track: Track) -> None:
     always = _term("crash", world, when="always", weight=2.0)(ctx)
     # 2 * 5 * (-|theta|/(pi/2)) * 0.05 * v^2: 2*(-25), 2*(-50), 2*5*(-2)*0.05*16.
     np.testing.assert_allclose(always, [-50.0, -100.0, -16.0], rtol=1e-12)
+
+
+def test_steer_rate_fraction_is_the_applied_rate(world: World) -> None:
+    """The thesis's action map integrates the rate (0.2 of full lock per step); s_dot / s_dot_max is what was
+    applied, so it drops to 0 once the wheel is at full lock, and eq. 10 then costs nothing."""
+    from racekit.actions import ACTIONS
+
+    entry = ACTIONS.get("throttle_steer_rate")
+    action_map = entry.factory(entry.params(), world, 2)
+    rates, steer = [], []
+    for a in [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -0.5, 0.25]:
+        controls, rate = action_map.controls(np.array([[0.0, a], [0.0, -a]]))
+        rates.append(rate.copy())
+        steer.append(controls.steer / world.vehicle.max_steer_rad)
+    np.testing.assert_allclose(np.array(rates)[:, 0], [1, 1, 1, 1, 1, 0, -0.5, 0.25], atol=1e-12)
+    np.testing.assert_allclose(np.array(rates)[:, 1], [-1, -1, -1, -1, -1, 0, 0.5, -0.25], atol=1e-12)
+    np.testing.assert_allclose(np.array(steer)[:, 0], [0.2, 0.4, 0.6, 0.8, 1.0, 1.0, 0.9, 0.95], atol=1e-12)
 
 
 # -- terminations (eqs. 12-15) ------------------------------------------------------------------------------------
@@ -334,8 +355,13 @@ def test_env_step_one_car_per_termination() -> None:
         ({"off_road", "lap_done"}, "off_road", True, False),
     ],
     ids=[
-        "damage+off_road", "off_road+wrong_way", "wrong_way+timeout", "off_road+timeout", "timeout+lap_done",
-        "damage+timeout+lap_done", "off_road+lap_done",
+        "damage+off_road",
+        "off_road+wrong_way",
+        "wrong_way+timeout",
+        "off_road+timeout",
+        "timeout+lap_done",
+        "damage+timeout+lap_done",
+        "off_road+lap_done",
     ],
 )
 def test_env_first_termination_in_config_order_wins(
@@ -372,8 +398,15 @@ def test_env_timeout_boundary() -> None:
 
 
 def _thesis_get_reward(
-    angle: float, velocity: float, spine_speed: float, damage: float, inside: bool, remaining_time: float,
-    steering_rate_fraction: float, curr_dist: float, target_dist: float,
+    angle: float,
+    velocity: float,
+    spine_speed: float,
+    damage: float,
+    inside: bool,
+    remaining_time: float,
+    steering_rate_fraction: float,
+    curr_dist: float,
+    target_dist: float,
 ) -> tuple[float, bool, bool]:
     """Line-by-line transcription of the thesis's ``_get_reward`` (appendix): reward, terminated, truncated."""
     crash_penalty = 5 * (-np.abs(angle) / (np.pi / 2) * 0.05 * velocity**2)
@@ -397,7 +430,13 @@ def _thesis_get_reward(
 def test_env_matches_thesis_code_with_signed_rate(steer: float) -> None:
     """``reward.steer.absolute=false`` reproduces the thesis's code exactly, steering left and right."""
     cars: list[set[str]] = [
-        {"off_road"}, {"wrong_way"}, {"timeout"}, {"lap_done"}, set(), {"damage"}, {"off_road", "wrong_way"},
+        {"off_road"},
+        {"wrong_way"},
+        {"timeout"},
+        {"lap_done"},
+        set(),
+        {"damage"},
+        {"off_road", "wrong_way"},
     ]
     core = RaceCore(load_spec(["track=oval", "reward.steer.absolute=false"]), n=len(cars), seed=0)
     _arrange(core, cars)
@@ -406,8 +445,15 @@ def test_env_matches_thesis_code_with_signed_rate(steer: float) -> None:
     limit = 30.0 + 300.0 * core.target_distance / core.track.length
     for i in range(len(cars)):
         want = _thesis_get_reward(
-            a.heading_error[i], a.speed[i], a.centreline_speed[i], st.damage[i], bool(a.on_road[i]),
-            limit[i] - core.elapsed[i], steer, a.distance[i], core.target_distance[i],
+            a.heading_error[i],
+            a.speed[i],
+            a.centreline_speed[i],
+            st.damage[i],
+            bool(a.on_road[i]),
+            limit[i] - core.elapsed[i],
+            steer,
+            a.distance[i],
+            core.target_distance[i],
         )
         got = (result.reward[i], bool(result.terminated[i]), bool(result.truncated[i]))
         assert got == pytest.approx(want, rel=1e-12, abs=1e-9), f"car {i} {cars[i]}"

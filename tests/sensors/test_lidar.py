@@ -2,11 +2,13 @@
 
 Reference: for each ray, the segment origin -> origin + range x direction intersected with the two edge rings
 (shapely), nearest intersection. Checked at many random on-road poses of the Spielberg circuit (TUM) and the
-re:Invent 2018 DeepRacer route, and from origins outside the LiDAR grid. The compiled kernel computes in float64 and
+re:Invent 2018 DeepRacer route, from origins outside the LiDAR grid, and on random segment soups with cells much
+smaller and larger than the segments. The compiled kernel computes in float64 and
 must agree with the reference to 1e-6 m; :func:`cast_rays` returns float32, which must be the reference rounded to
 float32 (at most half a float32 ulp away, ~1.5e-5 m at 300 m). Rays that hit nothing read exactly ``max_range``.
 The observation component: a 360 degree field of view casts no ray twice, a 270 degree one includes both ends,
-and range noise from the seeded generator is Gaussian with the configured standard deviation.
+and range noise from the seeded generator is Gaussian with the configured standard deviation (tolerances from the
+sample size), reproducible by seed and independent between rays.
 """
 
 from __future__ import annotations
@@ -75,10 +77,20 @@ def _kernel64(
     """The compiled kernel with a float64 output (cast_rays rounds to float32 for the observation)."""
     out = np.empty((x.size, angles.size), dtype=np.float64)
     _cast(
-        grid.segments, grid.cell_start, grid.cell_items, grid.origin[0], grid.origin[1], grid.cell_size, grid.nx,
-        grid.ny, np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
-        np.ascontiguousarray(yaw, dtype=np.float64), np.ascontiguousarray(angles, dtype=np.float64),
-        float(max_range), out,
+        grid.segments,
+        grid.cell_start,
+        grid.cell_items,
+        grid.origin[0],
+        grid.origin[1],
+        grid.cell_size,
+        grid.nx,
+        grid.ny,
+        np.ascontiguousarray(x, dtype=np.float64),
+        np.ascontiguousarray(y, dtype=np.float64),
+        np.ascontiguousarray(yaw, dtype=np.float64),
+        np.ascontiguousarray(angles, dtype=np.float64),
+        float(max_range),
+        out,
     )
     return out
 
@@ -120,6 +132,37 @@ def test_rays_that_hit_nothing_read_exactly_max_range(track: Track, grid: LidarG
     assert np.all(got[missed] == np.float32(max_range))
     assert np.all(got[~missed] < np.float32(max_range))
     _assert_float32_of(got, ref)
+
+
+@pytest.mark.parametrize("cell_size", [0.7, 3.0, 25.0])
+def test_random_segments_any_cell_size(cell_size: float) -> None:
+    """Long and short random segments bucketed into cells much smaller and larger than them: a segment listed in
+    the ray's first cell may be hit far beyond it while a nearer hit sits in a later cell."""
+    rng = np.random.default_rng(int(cell_size * 10))
+    centre = rng.uniform(0.0, 100.0, (300, 2))
+    direction = rng.uniform(0.0, math.pi, 300)
+    half = rng.exponential(8.0, 300)[:, None] * np.stack([np.cos(direction), np.sin(direction)], axis=1)
+    segments = np.concatenate([centre - half, centre + half], axis=1)
+    grid = LidarGrid(segments, cell_size=cell_size)
+    n = 100
+    x, y = rng.uniform(-30.0, 130.0, n), rng.uniform(-30.0, 130.0, n)
+    yaw = rng.uniform(-math.pi, math.pi, n)
+    angles = np.linspace(-math.pi, math.pi, 12, endpoint=False)
+    max_range = 80.0
+    lines = shapely.MultiLineString([seg.reshape(2, 2) for seg in segments])
+    a = (yaw[:, None] + angles[None, :]).ravel()
+    ox, oy = np.repeat(x, angles.size), np.repeat(y, angles.size)
+    start = np.stack([ox, oy], axis=1)
+    end = start + max_range * np.stack([np.cos(a), np.sin(a)], axis=1)
+    coords, row = shapely.get_coordinates(
+        shapely.intersection(shapely.linestrings(np.stack([start, end], axis=1)), lines), return_index=True
+    )
+    ref = np.full(a.size, max_range)
+    np.minimum.at(ref, row, np.hypot(coords[:, 0] - ox[row], coords[:, 1] - oy[row]))
+    ref = ref.reshape(n, angles.size)
+    assert 0.2 < (ref < max_range).mean() < 1.0
+    np.testing.assert_allclose(_kernel64(grid, x, y, yaw, angles, max_range), ref, rtol=0.0, atol=1e-6)
+    _assert_float32_of(cast_rays(grid, x, y, yaw, angles, max_range), ref)
 
 
 def _outside_origins(track: Track, grid: LidarGrid, n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -171,11 +214,11 @@ def test_origins_outside_the_grid_with_a_range_too_short_to_reach_it(track: Trac
 
 @pytest.fixture(scope="module")
 def vehicle() -> VehicleParams:
+    import importlib.resources
+
     import yaml
 
-    from racekit.catalog import options
-
-    path = next(o.path for o in options("vehicle") if o.name == "etk800")
+    path = importlib.resources.files("racekit") / "conf" / "vehicle" / "etk800.yaml"
     return VehicleParams.model_validate(yaml.safe_load(path.read_text()))
 
 
@@ -188,12 +231,30 @@ def _ctx(track: Track, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, seed: int)
     n = x.size
     zeros = np.zeros(n)
     snap = Snapshot(
-        x=x, y=y, yaw=yaw, speed=zeros, centreline_speed=zeros, s=zeros, d=zeros, index=np.zeros(n, dtype=np.int64),
-        heading_error=zeros, on_road=np.ones(n, dtype=bool), distance=zeros, damage=zeros,
+        x=x,
+        y=y,
+        yaw=yaw,
+        speed=zeros,
+        centreline_speed=zeros,
+        s=zeros,
+        d=zeros,
+        index=np.zeros(n, dtype=np.int64),
+        heading_error=zeros,
+        on_road=np.ones(n, dtype=bool),
+        distance=zeros,
+        damage=zeros,
     )
     return StepContext(
-        track=track, state=CarState.zeros(n), before=snap, after=snap, action=np.zeros((n, 2)), steer_rate=zeros,
-        dt=0.2, steps=np.zeros(n, dtype=np.int64), elapsed=zeros, target_distance=zeros,
+        track=track,
+        state=CarState.zeros(n),
+        before=snap,
+        after=snap,
+        action=np.zeros((n, 2)),
+        steer_rate=zeros,
+        dt=0.2,
+        steps=np.zeros(n, dtype=np.int64),
+        elapsed=zeros,
+        target_distance=zeros,
         rng=np.random.default_rng(seed),
     )
 
@@ -234,8 +295,9 @@ def test_ray_directions(
 def test_noise_has_the_configured_std_and_is_seeded(track: Track, vehicle: VehicleParams) -> None:
     std, range_m = 0.05, 60.0
     x, y, yaw = _on_road_poses(track, 400, seed=7)
-    clean = _lidar(track, vehicle, rays=31, range_m=range_m, normalize=False)(_ctx(track, x, y, yaw, 0))
-    noisy_comp = _lidar(track, vehicle, rays=31, range_m=range_m, noise_std_m=std, normalize=False)
+    params = {"rays": 360, "fov_deg": 360.0, "range_m": range_m, "normalize": False}
+    clean = _lidar(track, vehicle, **params)(_ctx(track, x, y, yaw, 0))
+    noisy_comp = _lidar(track, vehicle, noise_std_m=std, **params)
     noisy = noisy_comp(_ctx(track, x, y, yaw, seed=11))
     again = noisy_comp(_ctx(track, x, y, yaw, seed=11))
     other = noisy_comp(_ctx(track, x, y, yaw, seed=12))
@@ -246,11 +308,17 @@ def test_noise_has_the_configured_std_and_is_seeded(track: Track, vehicle: Vehic
     keep = (clean > 6 * std) & (clean < range_m - 6 * std)
     resid = (noisy.astype(np.float64) - clean)[keep]
     n = resid.size
-    assert n > 5000
-    # 5-sigma bounds of the sample mean (std/sqrt(n)) and the sample std (std/sqrt(2(n-1))); the float32 readings
-    # add rounding of at most ~4e-6 m, negligible against 0.05 m.
-    assert abs(resid.mean()) < 5 * std / math.sqrt(n)
-    assert abs(resid.std(ddof=1) - std) < 5 * std / math.sqrt(2 * (n - 1))
-    # Gaussian, not uniform or clipped: ~68.3% within one sigma (binomial 5-sigma band).
-    share = np.mean(np.abs(resid) < std)
-    assert abs(share - 0.6827) < 5 * math.sqrt(0.6827 * 0.3173 / n)
+    assert n > 100_000
+    # 4-sigma bounds of the sample mean (std / sqrt(n)) and of the sample std (std / sqrt(2 (n - 1))): with
+    # n > 1e5 the std must be right to 0.9 %. The float32 readings add rounding of at most ~4e-6 m.
+    assert abs(resid.mean()) < 4 * std / math.sqrt(n)
+    assert abs(resid.std(ddof=1) - std) < 4 * std / math.sqrt(2 * (n - 1))
+    # Gaussian, not uniform or clipped: ~68.27 % within one sigma, ~95.45 % within two (binomial 4-sigma bands).
+    for k, p in ((1, 0.682689), (2, 0.954500)):
+        share = np.mean(np.abs(resid) < k * std)
+        assert abs(share - p) < 4 * math.sqrt(p * (1 - p) / n), (k, share)
+    # Independent between rays and cars: neighbouring rays' residuals are uncorrelated.
+    full = np.where(keep, noisy.astype(np.float64) - clean, np.nan)
+    pairs = np.stack([full[:, :-1].ravel(), full[:, 1:].ravel()])
+    pairs = pairs[:, np.all(np.isfinite(pairs), axis=0)]
+    assert abs(np.corrcoef(pairs)[0, 1]) < 4 / math.sqrt(pairs.shape[1])

@@ -19,15 +19,26 @@ def test_entry_point_registers_terms_with_their_source() -> None:
 
 
 def test_smooth_reward_on_a_real_step() -> None:
-    spec = load_spec(["reward=smooth_speed2", "~reward.speed", "~reward.steer", "~reward.crash",
-                      "reward.lateral.threshold_mps2=1.0", "reward.lateral.per_mps2=0.2", "reward.pedals.per_unit=0.5",
-                      "curriculum.random_start.enabled=false"])
+    spec = load_spec(
+        [
+            "reward=smooth_speed2",
+            "~reward.speed",
+            "~reward.steer",
+            "~reward.crash",
+            "reward.lateral.threshold_mps2=1.0",
+            "reward.lateral.per_mps2=0.2",
+            "reward.pedals.per_unit=0.5",
+            "curriculum.random_start.enabled=false",
+        ]
+    )
     core = RaceCore(spec, n=2, seed=0)
     core.set_stage(1.0, random_start=None)
     core.reset()
     core.backend.state.vx[:] = 20.0
     first = core.step(np.array([[1.0, 0.0], [1.0, 1.0]]))
-    assert np.allclose(first.reward, -0.2 * np.maximum(np.abs(core.backend.state.vx * core.backend.state.yaw_rate) - 1.0, 0.0))
+    assert np.allclose(
+        first.reward, -0.2 * np.maximum(np.abs(core.backend.state.vx * core.backend.state.yaw_rate) - 1.0, 0.0)
+    )
     second = core.step(np.array([[-1.0, 0.0], [1.0, 1.0]]))
     lateral = -0.2 * np.maximum(np.abs(core.backend.state.vx * core.backend.state.yaw_rate) - 1.0, 0.0)
     assert np.allclose(second.reward - lateral, [-0.5 * 2.0, 0.0])  # car 0 went from full throttle to full brake
