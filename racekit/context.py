@@ -83,10 +83,11 @@ def snapshot(track: Track, state: CarState, hint: np.ndarray | None, previous: S
             None for a global search (after a reset).
         previous: the snapshot one step earlier, to accumulate ``distance``; None at the start of an episode.
     """
-    xy = np.stack([state.x, state.y], axis=1)
-    proj = track.project(xy, hint=hint)
-    vel = state.velocity_world
-    tangent = np.stack([np.cos(proj.heading), np.sin(proj.heading)], axis=1)
+    if hint is None:
+        proj = track.project(np.stack([state.x, state.y], axis=1))
+    else:
+        proj = track.project_xy(state.x, state.y, hint)
+    heading_error = wrap_angle(state.yaw - proj.heading)
     if previous is None:
         distance = np.zeros(state.x.shape[0])
     else:
@@ -97,13 +98,14 @@ def snapshot(track: Track, state: CarState, hint: np.ndarray | None, previous: S
         x=state.x.copy(),
         y=state.y.copy(),
         yaw=state.yaw.copy(),
-        speed=state.speed,
-        centreline_speed=np.einsum("ij,ij->i", vel, tangent),
+        speed=np.hypot(state.vx, state.vy),
+        # v . t_hat (thesis eq. 8), with the body-frame velocity rotated by the heading error.
+        centreline_speed=state.vx * np.cos(heading_error) - state.vy * np.sin(heading_error),
         s=proj.s,
         d=proj.d,
         index=proj.index,
-        heading_error=wrap_angle(state.yaw - proj.heading),
-        on_road=track.contains(xy, projection=proj),
+        heading_error=heading_error,
+        on_road=track.contains_xy(state.x, state.y, proj),
         distance=distance,
         damage=state.damage.copy(),
     )
@@ -127,6 +129,8 @@ class StepContext:
         terminated_by: name of each termination that fired this step -> ``(N,)`` bool; filled before rewards.
         failed: ``(N,)`` bool, a failure termination fired (off road, wrong way, damage).
         truncated: ``(N,)`` bool, a truncation (timeout) fired.
+        any_ended: some car failed or ran out of time this step (lets terms skip their masks on the common step); None:
+            derive it from ``failed`` and ``truncated``.
         rng: the env's random generator (sensor noise); seeded by ``reset(seed=...)``.
     """
 
@@ -143,4 +147,12 @@ class StepContext:
     terminated_by: dict[str, np.ndarray] = field(default_factory=dict)
     failed: np.ndarray | None = None
     truncated: np.ndarray | None = None
+    any_ended: bool | None = None
+
+    def ended_any(self) -> bool:
+        """Whether any car failed or ran out of time this step."""
+        if self.any_ended is None:
+            assert self.failed is not None and self.truncated is not None
+            self.any_ended = bool(self.failed.any() or self.truncated.any())
+        return self.any_ended
     rng: np.random.Generator = field(default_factory=np.random.default_rng)

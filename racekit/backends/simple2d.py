@@ -126,10 +126,9 @@ def pack_constants(vehicle: VehicleParams, params: Simple2DParams) -> np.ndarray
 
 
 @numba.njit(cache=True, inline="always")
-def _lag(value: float, target: float, tau: float, dt: float) -> float:
-    if tau <= 0.0:
-        return target
-    return value + (target - value) * (1.0 - math.exp(-dt / tau))
+def _lag_gain(tau: float, dt: float) -> float:
+    """Exact first-order-lag step: the share of the gap to the target closed in ``dt``."""
+    return 1.0 if tau <= 0.0 else 1.0 - math.exp(-dt / tau)
 
 
 @numba.njit(cache=True, inline="always")
@@ -138,25 +137,24 @@ def _magic_formula(alpha: float, b: float, c: float, e: float) -> float:
     return math.sin(c * math.atan(ba - e * (ba - math.atan(ba))))
 
 
+@numba.njit(cache=True, inline="always")
+def _torque_fraction(rpm: float, curve_rpm: np.ndarray, curve_frac: np.ndarray) -> float:
+    """Linear interpolation of the torque curve, held flat beyond its ends."""
+    if rpm <= curve_rpm[0]:
+        return curve_frac[0]
+    for j in range(1, curve_rpm.shape[0]):
+        if rpm <= curve_rpm[j]:
+            w = (rpm - curve_rpm[j - 1]) / (curve_rpm[j] - curve_rpm[j - 1])
+            return curve_frac[j - 1] + w * (curve_frac[j] - curve_frac[j - 1])
+    return curve_frac[curve_frac.shape[0] - 1]
+
+
 @numba.njit(cache=True)
-def _advance(
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    vx: np.ndarray,
-    vy: np.ndarray,
-    r: np.ndarray,
-    steer: np.ndarray,
-    throttle: np.ndarray,
-    brake: np.ndarray,
+def _advance_car(
+    i: int,
+    st: np.ndarray,
     gear: np.ndarray,
-    rpm: np.ndarray,
-    wheel_speed: np.ndarray,
-    ax_prev: np.ndarray,
-    pitch: np.ndarray,
-    cmd_throttle: np.ndarray,
-    cmd_brake: np.ndarray,
-    cmd_steer: np.ndarray,
+    cmd: np.ndarray,
     k: np.ndarray,
     ratios: np.ndarray,
     curve_rpm: np.ndarray,
@@ -164,6 +162,8 @@ def _advance(
     n_sub: int,
     dt: float,
 ) -> None:  # pragma: no cover - compiled
+    """Integrate car ``i`` over ``n_sub`` steps of ``dt``. ``st`` rows follow ``STATE_ROWS``; ``cmd`` rows are
+    throttle, brake, steering angle."""
     m, iz, lf, lr, h = k[0], k[1], k[2], k[3], k[4]
     mu, tb, tc, te, rw = k[5], k[6], k[7], k[8], k[9]
     final, eff, max_torque, max_power = k[10], k[11], k[12], k[13]
@@ -175,85 +175,104 @@ def _advance(
     wheelbase = lf + lr
     n_gears = ratios.shape[0]
     rpm_per_mps = 60.0 / (2.0 * math.pi * rw) * final
-    for i in range(x.shape[0]):
-        target_steer = min(max(cmd_steer[i], -steer_max), steer_max)
-        t_cmd = min(max(cmd_throttle[i], 0.0), 1.0)
-        b_cmd = min(max(cmd_brake[i], 0.0), 1.0)
-        sin_p = math.sin(pitch[i])
-        cos_p = math.cos(pitch[i])
-        for _ in range(n_sub):
-            # Actuators.
-            throttle[i] = _lag(throttle[i], t_cmd, tau_t, dt)
-            brake[i] = _lag(brake[i], b_cmd, tau_b, dt)
-            d_steer = _lag(steer[i], target_steer, tau_s, dt) - steer[i]
-            d_steer = min(max(d_steer, -steer_rate * dt), steer_rate * dt)
-            delta = min(max(steer[i] + d_steer, -steer_max), steer_max)
-            steer[i] = delta
-            u = vx[i]
-            # Drivetrain: automatic gearbox on engine speed.
-            g = gear[i]
-            engine_rpm = u * rpm_per_mps * ratios[g - 1]
-            if engine_rpm > up and g < n_gears:
-                g += 1
-            elif engine_rpm < down and g > 1:
-                g -= 1
-            gear[i] = g
-            engine_rpm = max(u * rpm_per_mps * ratios[g - 1], idle)
-            rpm[i] = engine_rpm
-            torque = np.interp(engine_rpm, curve_rpm, curve_frac) * max_torque * throttle[i]
-            omega = engine_rpm * 2.0 * math.pi / 60.0
-            torque = min(torque, max_power * throttle[i] / omega)
-            if engine_rpm >= redline or u >= vmax:
-                torque = 0.0
-            f_drive = torque * ratios[g - 1] * final * eff / rw
-            f_brake = brake[i] * brake_max * math.tanh(u / 0.2)
-            fx_f = drive_front * f_drive - brake_front * f_brake
-            fx_r = (1.0 - drive_front) * f_drive - (1.0 - brake_front) * f_brake
-            # Quasi-static axle loads: weight on the grade, downforce, longitudinal transfer.
-            downforce = lift * u * u
-            fz_total = m * GRAVITY * cos_p + downforce
-            transfer = m * ax_prev[i] * h / wheelbase
-            fz_f = max(fz_total * lr / wheelbase - transfer, 0.05 * fz_total)
-            fz_r = max(fz_total * lf / wheelbase + transfer, 0.05 * fz_total)
-            # Traction limit, then the friction ellipse leaves the rest for lateral force.
-            lim_f = mu * fz_f
-            lim_r = mu * fz_r
-            fx_f = min(max(fx_f, -lim_f), lim_f)
-            fx_r = min(max(fx_r, -lim_r), lim_r)
-            u_safe = max(u, 0.5)
-            alpha_f = delta - math.atan2(vy[i] + lf * r[i], u_safe)
-            alpha_r = -math.atan2(vy[i] - lr * r[i], u_safe)
-            fy_f = lim_f * _magic_formula(alpha_f, tb, tc, te) * math.sqrt(max(1.0 - (fx_f / lim_f) ** 2, 0.0))
-            fy_r = lim_r * _magic_formula(alpha_r, tb, tc, te) * math.sqrt(max(1.0 - (fx_r / lim_r) ** 2, 0.0))
-            resist = drag * u * abs(u) + crr * fz_total * math.tanh(u / 0.2) + m * GRAVITY * sin_p
-            cos_d = math.cos(delta)
-            sin_d = math.sin(delta)
-            # Dynamic single-track model.
-            dvx = (fx_r + fx_f * cos_d - fy_f * sin_d - resist) / m + vy[i] * r[i]
-            dvy = (fy_r + fy_f * cos_d + fx_f * sin_d) / m - u * r[i]
-            dr = (lf * (fy_f * cos_d + fx_f * sin_d) - lr * fy_r) / iz
-            u_dyn = u + dvx * dt
-            vy_dyn = vy[i] + dvy * dt
-            r_dyn = r[i] + dr * dt
-            # Kinematic bicycle for low speed (no tyre slip).
-            u_kin = u + (fx_r + fx_f * cos_d - resist) / m * dt
-            tan_d = math.tan(delta)
-            w = min(max((u - blend_lo) / (blend_hi - blend_lo), 0.0), 1.0)
-            u_new = max(w * u_dyn + (1.0 - w) * u_kin, 0.0)
-            vy_new = w * vy_dyn + (1.0 - w) * (u_new * lr / wheelbase * tan_d)
-            r_new = w * r_dyn + (1.0 - w) * (u_new * tan_d / wheelbase)
-            ax_prev[i] = (u_new - u) / dt - vy[i] * r[i]
-            vx[i] = u_new
-            vy[i] = vy_new
-            r[i] = r_new
-            # Pose, semi-implicit: the new velocities move the car.
-            yaw[i] += r_new * dt
-            c = math.cos(yaw[i])
-            s = math.sin(yaw[i])
-            x[i] += (u_new * c - vy_new * s) * dt
-            y[i] += (u_new * s + vy_new * c) * dt
-        wheel_speed[i] = vx[i]
-        yaw[i] = (yaw[i] + math.pi) % (2.0 * math.pi) - math.pi
+    gain_t, gain_b, gain_s = _lag_gain(tau_t, dt), _lag_gain(tau_b, dt), _lag_gain(tau_s, dt)
+    max_step = steer_rate * dt
+    x, y, yaw, u, v, r = st[0, i], st[1, i], st[2, i], st[3, i], st[4, i], st[5, i]
+    delta, throttle, brake, ax_prev = st[6, i], st[7, i], st[8, i], st[12, i]
+    g = gear[i]
+    target_steer = min(max(cmd[2, i], -steer_max), steer_max)
+    t_cmd = min(max(cmd[0, i], 0.0), 1.0)
+    b_cmd = min(max(cmd[1, i], 0.0), 1.0)
+    sin_p = math.sin(st[11, i])
+    cos_p = math.cos(st[11, i])
+    engine_rpm = idle
+    for _ in range(n_sub):
+        # Actuators: first-order lags; the steering also rate-limited and clipped at full lock.
+        throttle += (t_cmd - throttle) * gain_t
+        brake += (b_cmd - brake) * gain_b
+        d_steer = min(max((target_steer - delta) * gain_s, -max_step), max_step)
+        delta = min(max(delta + d_steer, -steer_max), steer_max)
+        # Drivetrain: automatic gearbox on engine speed.
+        engine_rpm = u * rpm_per_mps * ratios[g - 1]
+        if engine_rpm > up and g < n_gears:
+            g += 1
+        elif engine_rpm < down and g > 1:
+            g -= 1
+        engine_rpm = max(u * rpm_per_mps * ratios[g - 1], idle)
+        torque = _torque_fraction(engine_rpm, curve_rpm, curve_frac) * max_torque * throttle
+        torque = min(torque, max_power * throttle / (engine_rpm * (2.0 * math.pi / 60.0)))
+        if engine_rpm >= redline or u >= vmax:
+            torque = 0.0
+        f_drive = torque * ratios[g - 1] * final * eff / rw
+        f_brake = brake * brake_max * math.tanh(u / 0.2)
+        fx_f = drive_front * f_drive - brake_front * f_brake
+        fx_r = (1.0 - drive_front) * f_drive - (1.0 - brake_front) * f_brake
+        # Quasi-static axle loads: weight on the grade, downforce, longitudinal transfer.
+        fz_total = m * GRAVITY * cos_p + lift * u * u
+        transfer = m * ax_prev * h / wheelbase
+        fz_f = max(fz_total * lr / wheelbase - transfer, 0.05 * fz_total)
+        fz_r = max(fz_total * lf / wheelbase + transfer, 0.05 * fz_total)
+        # Traction limit, then the friction ellipse leaves the rest for lateral force.
+        lim_f = mu * fz_f
+        lim_r = mu * fz_r
+        fx_f = min(max(fx_f, -lim_f), lim_f)
+        fx_r = min(max(fx_r, -lim_r), lim_r)
+        u_safe = max(u, 0.5)
+        alpha_f = delta - math.atan2(v + lf * r, u_safe)
+        alpha_r = -math.atan2(v - lr * r, u_safe)
+        fy_f = lim_f * _magic_formula(alpha_f, tb, tc, te) * math.sqrt(max(1.0 - (fx_f / lim_f) ** 2, 0.0))
+        fy_r = lim_r * _magic_formula(alpha_r, tb, tc, te) * math.sqrt(max(1.0 - (fx_r / lim_r) ** 2, 0.0))
+        resist = drag * u * abs(u) + crr * fz_total * math.tanh(u / 0.2) + m * GRAVITY * sin_p
+        cos_d = math.cos(delta)
+        sin_d = math.sin(delta)
+        # Dynamic single-track model.
+        dvx = (fx_r + fx_f * cos_d - fy_f * sin_d - resist) / m + v * r
+        dvy = (fy_r + fy_f * cos_d + fx_f * sin_d) / m - u * r
+        dr = (lf * (fy_f * cos_d + fx_f * sin_d) - lr * fy_r) / iz
+        # Kinematic bicycle for low speed (no tyre slip), blended in below blend_hi.
+        u_kin = u + (fx_r + fx_f * cos_d - resist) / m * dt
+        tan_d = sin_d / cos_d
+        w = min(max((u - blend_lo) / (blend_hi - blend_lo), 0.0), 1.0)
+        u_new = max(w * (u + dvx * dt) + (1.0 - w) * u_kin, 0.0)
+        v_new = w * (v + dvy * dt) + (1.0 - w) * (u_new * lr / wheelbase * tan_d)
+        r_new = w * (r + dr * dt) + (1.0 - w) * (u_new * tan_d / wheelbase)
+        ax_prev = (u_new - u) / dt - v * r
+        u, v, r = u_new, v_new, r_new
+        # Pose, semi-implicit: the new velocities move the car.
+        yaw += r * dt
+        c = math.cos(yaw)
+        s = math.sin(yaw)
+        x += (u * c - v * s) * dt
+        y += (u * s + v * c) * dt
+    st[0, i], st[1, i], st[2, i] = x, y, (yaw + math.pi) % (2.0 * math.pi) - math.pi
+    st[3, i], st[4, i], st[5, i] = u, v, r
+    st[6, i], st[7, i], st[8, i] = delta, throttle, brake
+    st[9, i], st[10, i], st[12, i] = engine_rpm, u, ax_prev
+    gear[i] = g
+
+
+@numba.njit(cache=True)
+def _advance_serial(
+    st: np.ndarray, gear: np.ndarray, cmd: np.ndarray, k: np.ndarray, ratios: np.ndarray, curve_rpm: np.ndarray,
+    curve_frac: np.ndarray, n_sub: int, dt: float,
+) -> None:  # pragma: no cover - compiled
+    for i in range(st.shape[1]):
+        _advance_car(i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt)
+
+
+@numba.njit(cache=True, parallel=True)
+def _advance_parallel(
+    st: np.ndarray, gear: np.ndarray, cmd: np.ndarray, k: np.ndarray, ratios: np.ndarray, curve_rpm: np.ndarray,
+    curve_frac: np.ndarray, n_sub: int, dt: float,
+) -> None:  # pragma: no cover - compiled
+    for i in numba.prange(st.shape[1]):
+        _advance_car(i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt)
+
+
+# Rows of the packed state array the kernel integrates (CarState fields are views of these rows).
+STATE_ROWS = ("x", "y", "yaw", "vx", "vy", "yaw_rate", "steer", "throttle", "brake", "rpm", "wheel_speed", "pitch")
+# Above this many cars the kernel runs on all cores; below, thread start-up costs more than it saves.
+PARALLEL_FROM = 64
 
 
 class Simple2DBackend:
@@ -271,14 +290,18 @@ class Simple2DBackend:
         self.track = track
         self.vehicle = vehicle
         self.n = n
-        self.state = CarState.zeros(n)
+        # One (rows, N) array the kernel integrates in place; CarState's fields are views of its rows.
+        self._packed = np.zeros((len(STATE_ROWS) + 1, n))
+        views = {name: self._packed[row] for row, name in enumerate(STATE_ROWS)}
+        self._ax = self._packed[len(STATE_ROWS)]  # last step's longitudinal acceleration (load transfer)
+        self.state = CarState(**views, gear=np.ones(n, dtype=np.int64), damage=np.zeros(n), z=np.zeros(n))
         self._constants = pack_constants(vehicle, params)
         self._ratios = np.asarray(vehicle.gearbox.ratios, dtype=np.float64)
         curve = np.asarray(vehicle.engine.torque_curve, dtype=np.float64)
         self._curve_rpm = np.ascontiguousarray(curve[:, 0])
         self._curve_frac = np.ascontiguousarray(curve[:, 1])
-        self._ax = np.zeros(n)
         self._rpm_per_mps = 60.0 / (2.0 * math.pi * vehicle.wheel_radius_m) * vehicle.gearbox.final_drive
+        self._kernel = _advance_parallel if n >= PARALLEL_FROM else _advance_serial
 
     def place(self, index: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray) -> None:
         st = self.state
@@ -301,29 +324,9 @@ class Simple2DBackend:
 
     def advance(self, controls: Controls, duration: float) -> None:
         n_sub = max(1, round(duration / self.params.dt))
-        st = self.state
-        _advance(
-            st.x,
-            st.y,
-            st.yaw,
-            st.vx,
-            st.vy,
-            st.yaw_rate,
-            st.steer,
-            st.throttle,
-            st.brake,
-            st.gear,
-            st.rpm,
-            st.wheel_speed,
-            self._ax,
-            st.pitch,
-            np.ascontiguousarray(controls.throttle, dtype=np.float64),
-            np.ascontiguousarray(controls.brake, dtype=np.float64),
-            np.ascontiguousarray(controls.steer, dtype=np.float64),
-            self._constants,
-            self._ratios,
-            self._curve_rpm,
-            self._curve_frac,
-            n_sub,
-            duration / n_sub,
-        )
+        cmd = np.empty((3, self.n))
+        cmd[0], cmd[1], cmd[2] = controls.throttle, controls.brake, controls.steer
+        self._kernel(
+            self._packed, self.state.gear, cmd, self._constants, self._ratios, self._curve_rpm, self._curve_frac,
+            n_sub, duration / n_sub,
+        )  # fmt: skip

@@ -80,6 +80,7 @@ class RaceCore:
         low = np.concatenate([o.low for o in self.observers])
         high = np.concatenate([o.high for o in self.observers])
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._obs_low, self._obs_high = self.observation_space.low, self.observation_space.high
         self.action_space = self.action_map.space
         self.rng = np.random.default_rng(seed)
         first = spec.curriculum.stages[0]
@@ -91,6 +92,8 @@ class RaceCore:
         self.target_distance = np.full(n, self.fraction * self.track.length)
         self.snap: Snapshot | None = None
         self.render_mode: str | None = None  # read by SB3's VecEnv
+        self._names = np.array([name for name, _ in self.terminations], dtype=object)
+        self._no_reason = np.full(n, "", dtype=object)
 
     # -- stage -------------------------------------------------------------------------------------------------
 
@@ -176,7 +179,8 @@ class RaceCore:
         )
 
     def _observe(self, ctx: StepContext) -> np.ndarray:
-        return np.concatenate([o(ctx) for o in self.observers], axis=1)
+        obs = np.concatenate([o(ctx) for o in self.observers], axis=1, dtype=np.float32)
+        return np.clip(obs, self._obs_low, self._obs_high, out=obs)
 
     def step(self, actions: np.ndarray) -> StepResult:
         """Advance every car by one action period."""
@@ -191,19 +195,27 @@ class RaceCore:
         self._update_grade(slice(None))
         ctx = self._context(np.asarray(actions), steer_rate, before=before)
 
-        reason = np.full(self.n, "", dtype=object)
-        penalty = np.zeros(self.n)
-        failed = np.zeros(self.n, dtype=bool)
-        success = np.zeros(self.n, dtype=bool)
-        timed_out = np.zeros(self.n, dtype=bool)
-        for name, term in self.terminations:
-            fired = term(ctx) & (reason == "")
+        # Terminations in config order; the first that fires names the reason and adds its penalty.
+        n = self.n
+        code = np.full(n, -1, dtype=np.int64)
+        penalty = np.zeros(n)
+        ended = {"failure": np.zeros(n, dtype=bool), "success": np.zeros(n, dtype=bool),
+                 "truncation": np.zeros(n, dtype=bool)}  # fmt: skip
+        for k, (name, term) in enumerate(self.terminations):
+            fired = term(ctx)
+            if fired.any():  # the common case, nothing fired, costs one reduction
+                fired &= code < 0
+                code[fired] = k
+                penalty[fired] += term.penalty
+                ended[term.kind] |= fired
             ctx.terminated_by[name] = fired
-            reason[fired] = name
-            penalty[fired] += term.penalty
-            {"failure": failed, "success": success, "truncation": timed_out}[term.kind][fired] = True
+        failed, success, timed_out = ended["failure"], ended["success"], ended["truncation"]
         ctx.failed, ctx.truncated = failed, timed_out
-        reward = penalty + sum((term(ctx) for term in self.rewards), np.zeros(self.n))
+        ctx.any_ended = bool((failed | timed_out).any())
+        reward = penalty
+        for term in self.rewards:
+            reward += term(ctx)
+        reason = np.where(code >= 0, self._names[code], "") if (code >= 0).any() else self._no_reason
 
         lap_time = np.full(self.n, np.nan)
         if success.any():

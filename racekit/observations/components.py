@@ -37,8 +37,8 @@ class ObservationComponent:
         return int(self.low.shape[0])
 
     def __call__(self, ctx: StepContext) -> np.ndarray:
-        values = np.asarray(self.fn(ctx), dtype=np.float32).reshape(ctx.after.x.shape[0], self.size)
-        return np.clip(values, self.low, self.high)
+        """``(N, size)`` values; the env clips the whole observation to its bounds once."""
+        return self.fn(ctx)
 
 
 OBSERVATIONS: Registry[ObservationComponent] = Registry("observation component")

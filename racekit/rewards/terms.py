@@ -47,8 +47,11 @@ class RewardTerm:
 
     def __call__(self, ctx: StepContext) -> np.ndarray:
         """The weighted term, zero where ``when`` says it does not apply."""
+        ended = ctx.ended_any()
+        if self.when == "failure" and not ended:
+            return np.zeros(ctx.steps.shape[0])
         value = np.asarray(self.fn(ctx), dtype=np.float64) * self.weight
-        if self.when == "always":
+        if self.when == "always" or not ended:
             return value
         assert ctx.failed is not None and ctx.truncated is not None
         mask = ctx.failed if self.when == "failure" else ~(ctx.failed | ctx.truncated)

@@ -13,6 +13,9 @@ import math
 import numba
 import numpy as np
 
+# Above this many rays per call the cars are cast on all cores; below, thread start-up costs more than it saves.
+PARALLEL_FROM_RAYS = 2048
+
 
 class LidarGrid:
     """Edge segments bucketed into square cells.
@@ -72,7 +75,8 @@ def cast_rays(
         ``(N, R)`` float32 distances.
     """
     out = np.empty((x.shape[0], angles.shape[0]), dtype=np.float32)
-    _cast(
+    kernel = _cast_parallel if x.shape[0] * angles.shape[0] >= PARALLEL_FROM_RAYS else _cast
+    kernel(
         grid.segments,
         grid.cell_start,
         grid.cell_items,
@@ -92,6 +96,110 @@ def cast_rays(
 
 
 @numba.njit(cache=True)
+def _cast_car(
+    i: int,
+    seg: np.ndarray,
+    start: np.ndarray,
+    items: np.ndarray,
+    gx0: float,
+    gy0: float,
+    cell: float,
+    nx: int,
+    ny: int,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    yaws: np.ndarray,
+    angles: np.ndarray,
+    max_range: float,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Cast every ray of car ``i``."""
+    big = 1e300
+    ox = xs[i]
+    oy = ys[i]
+    for j in range(angles.shape[0]):
+        a = yaws[i] + angles[j]
+        dx = math.cos(a)
+        dy = math.sin(a)
+        best = max_range
+        # Enter the grid (the origin may lie outside it when a car is far off the road).
+        lx = (ox - gx0) / cell
+        ly = (oy - gy0) / cell
+        t0 = 0.0
+        if lx < 0.0 or ly < 0.0 or lx >= nx or ly >= ny:
+            t_lo = 0.0
+            t_hi = big
+            if dx != 0.0:
+                ta = (0.0 - lx) / dx
+                tb = (nx - lx) / dx
+                t_lo = max(t_lo, min(ta, tb))
+                t_hi = min(t_hi, max(ta, tb))
+            elif lx < 0.0 or lx >= nx:
+                t_hi = -1.0
+            if dy != 0.0:
+                ta = (0.0 - ly) / dy
+                tb = (ny - ly) / dy
+                t_lo = max(t_lo, min(ta, tb))
+                t_hi = min(t_hi, max(ta, tb))
+            elif ly < 0.0 or ly >= ny:
+                t_hi = -1.0
+            if t_hi < t_lo or t_lo * cell > max_range:
+                out[i, j] = best
+                continue
+            t0 = t_lo + 1e-9
+        cx = math.floor(lx + dx * t0)
+        cy = math.floor(ly + dy * t0)
+        cx = min(max(cx, 0), nx - 1)
+        cy = min(max(cy, 0), ny - 1)
+        step_x = 1 if dx > 0.0 else -1
+        step_y = 1 if dy > 0.0 else -1
+        # Ray parameter (in metres) where it crosses the next vertical / horizontal cell boundary.
+        if dx != 0.0:
+            next_x = gx0 + (cx + (1 if dx > 0.0 else 0)) * cell
+            t_max_x = (next_x - ox) / dx
+            t_delta_x = cell / abs(dx)
+        else:
+            t_max_x = big
+            t_delta_x = big
+        if dy != 0.0:
+            next_y = gy0 + (cy + (1 if dy > 0.0 else 0)) * cell
+            t_max_y = (next_y - oy) / dy
+            t_delta_y = cell / abs(dy)
+        else:
+            t_max_y = big
+            t_delta_y = big
+        while True:
+            c = cx * ny + cy
+            for k in range(start[c], start[c + 1]):
+                s = items[k]
+                ex = seg[s, 2] - seg[s, 0]
+                ey = seg[s, 3] - seg[s, 1]
+                denom = dx * ey - dy * ex
+                if denom == 0.0:
+                    continue
+                qx = seg[s, 0] - ox
+                qy = seg[s, 1] - oy
+                t = (qx * ey - qy * ex) / denom
+                u = (qx * dy - qy * dx) / denom
+                if t >= 0.0 and t < best and u >= 0.0 and u <= 1.0:
+                    best = t
+            t_exit = min(t_max_x, t_max_y)
+            if best <= t_exit or t_exit > max_range:
+                break
+            if t_max_x < t_max_y:
+                cx += step_x
+                t_max_x += t_delta_x
+                if cx < 0 or cx >= nx:
+                    break
+            else:
+                cy += step_y
+                t_max_y += t_delta_y
+                if cy < 0 or cy >= ny:
+                    break
+        out[i, j] = best
+
+
+@numba.njit(cache=True)
 def _cast(
     seg: np.ndarray,
     start: np.ndarray,
@@ -108,87 +216,26 @@ def _cast(
     max_range: float,
     out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    big = 1e300
     for i in range(xs.shape[0]):
-        ox = xs[i]
-        oy = ys[i]
-        for j in range(angles.shape[0]):
-            a = yaws[i] + angles[j]
-            dx = math.cos(a)
-            dy = math.sin(a)
-            best = max_range
-            # Enter the grid (the origin may lie outside it when a car is far off the road).
-            lx = (ox - gx0) / cell
-            ly = (oy - gy0) / cell
-            t0 = 0.0
-            if lx < 0.0 or ly < 0.0 or lx >= nx or ly >= ny:
-                t_lo = 0.0
-                t_hi = big
-                if dx != 0.0:
-                    ta = (0.0 - lx) / dx
-                    tb = (nx - lx) / dx
-                    t_lo = max(t_lo, min(ta, tb))
-                    t_hi = min(t_hi, max(ta, tb))
-                elif lx < 0.0 or lx >= nx:
-                    t_hi = -1.0
-                if dy != 0.0:
-                    ta = (0.0 - ly) / dy
-                    tb = (ny - ly) / dy
-                    t_lo = max(t_lo, min(ta, tb))
-                    t_hi = min(t_hi, max(ta, tb))
-                elif ly < 0.0 or ly >= ny:
-                    t_hi = -1.0
-                if t_hi < t_lo or t_lo * cell > max_range:
-                    out[i, j] = best
-                    continue
-                t0 = t_lo + 1e-9
-            cx = math.floor(lx + dx * t0)
-            cy = math.floor(ly + dy * t0)
-            cx = min(max(cx, 0), nx - 1)
-            cy = min(max(cy, 0), ny - 1)
-            step_x = 1 if dx > 0.0 else -1
-            step_y = 1 if dy > 0.0 else -1
-            # Ray parameter (in metres) where it crosses the next vertical / horizontal cell boundary.
-            if dx != 0.0:
-                next_x = gx0 + (cx + (1 if dx > 0.0 else 0)) * cell
-                t_max_x = (next_x - ox) / dx
-                t_delta_x = cell / abs(dx)
-            else:
-                t_max_x = big
-                t_delta_x = big
-            if dy != 0.0:
-                next_y = gy0 + (cy + (1 if dy > 0.0 else 0)) * cell
-                t_max_y = (next_y - oy) / dy
-                t_delta_y = cell / abs(dy)
-            else:
-                t_max_y = big
-                t_delta_y = big
-            while True:
-                c = cx * ny + cy
-                for k in range(start[c], start[c + 1]):
-                    s = items[k]
-                    ex = seg[s, 2] - seg[s, 0]
-                    ey = seg[s, 3] - seg[s, 1]
-                    denom = dx * ey - dy * ex
-                    if denom == 0.0:
-                        continue
-                    qx = seg[s, 0] - ox
-                    qy = seg[s, 1] - oy
-                    t = (qx * ey - qy * ex) / denom
-                    u = (qx * dy - qy * dx) / denom
-                    if t >= 0.0 and t < best and u >= 0.0 and u <= 1.0:
-                        best = t
-                t_exit = min(t_max_x, t_max_y)
-                if best <= t_exit or t_exit > max_range:
-                    break
-                if t_max_x < t_max_y:
-                    cx += step_x
-                    t_max_x += t_delta_x
-                    if cx < 0 or cx >= nx:
-                        break
-                else:
-                    cy += step_y
-                    t_max_y += t_delta_y
-                    if cy < 0 or cy >= ny:
-                        break
-            out[i, j] = best
+        _cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, xs, ys, yaws, angles, max_range, out)
+
+
+@numba.njit(cache=True, parallel=True)
+def _cast_parallel(
+    seg: np.ndarray,
+    start: np.ndarray,
+    items: np.ndarray,
+    gx0: float,
+    gy0: float,
+    cell: float,
+    nx: int,
+    ny: int,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    yaws: np.ndarray,
+    angles: np.ndarray,
+    max_range: float,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    for i in numba.prange(xs.shape[0]):
+        _cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, xs, ys, yaws, angles, max_range, out)

@@ -21,6 +21,7 @@ import numpy as np
 import shapely
 
 from racekit.errors import TrackError
+from racekit.tracks import _kernels
 
 # Two points closer than this are the same point (metres). Far below any real spacing, far above float noise.
 _DUPLICATE_TOL = 1e-9
@@ -57,11 +58,7 @@ class _Window:
     """Precomputed tables for a hinted search with one window size (see :meth:`Track.project`)."""
 
     half: int  # K: the candidates of hint h are the segments h - K .. h + K
-    # (5, N, 2K+1) read-only sliding-window view of the padded segment table [x0, y0, dx, dy, 1/len^2]: row h is the
-    # contiguous run of candidates of hint h, so gathering it copies whole rows (much faster than element gathers).
-    tables: np.ndarray
-    segment: np.ndarray  # (N + 2K,) int: segment index of each padded row
-    penalty: np.ndarray | None  # (N, 2K+1) 0 or inf: excludes candidates outside the window; None if none are
+    inside: np.ndarray  # (N, 2K+1) bool: candidate h + k - K lies within the window's arc length
 
 
 def _as_points(name: str, value: object, n: int | None = None) -> np.ndarray:
@@ -335,15 +332,10 @@ class Track:
         ):  # fmt: skip
             arr.setflags(write=False)
         self._windows: dict[float | None, _Window] = {}
-        # Edge segments around each centre segment, per side: (2, 4, N, 2m+1) sliding-window view of the padded table
-        # [x0, y0, x1 - x0, y1 - y0], so `contains` gathers contiguous rows.
-        m = _EDGE_NEIGHBOURS
-        padded = np.arange(-m, n + m) % n
+        # Edge segments per side [x0, y0, x1 - x0, y1 - y0]; `contains` tests the _EDGE_NEIGHBOURS around the foot.
         edge_table = np.stack([self.edge_segments[:n].T, self.edge_segments[n:].T])  # (2, 4, N)
         edge_table[:, 2:4] -= edge_table[:, 0:2]
-        self._edge_view = np.lib.stride_tricks.sliding_window_view(
-            np.ascontiguousarray(edge_table[:, :, padded]), 2 * m + 1, axis=2
-        )
+        self._edge_table = np.ascontiguousarray(edge_table)  # (2, 4, N), read by the compiled `contains`
 
     # ------------------------------------------------------------------ construction helpers
 
@@ -411,11 +403,7 @@ class Track:
         half = min(half, (n - 1) // 2)
         offsets = range(-half, half + 1)
         inside = np.stack([(gaps(k) <= window) | (abs(k) <= 3) for k in offsets], axis=1)
-        penalty = None if inside.all() else np.where(inside, 0.0, np.inf)
-        padded = np.arange(-half, n + half) % n
-        table = np.ascontiguousarray(self._table[:, padded])
-        view = np.lib.stride_tricks.sliding_window_view(table, 2 * half + 1, axis=1)
-        win = _Window(half=half, tables=view, segment=padded, penalty=penalty)
+        win = _Window(half=half, inside=np.ascontiguousarray(inside))
         self._windows[window_m] = win
         return win
 
@@ -439,10 +427,9 @@ class Track:
         pts = np.asarray(xy, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ValueError(f"xy must have shape (n, 2), got {pts.shape}")
-        if hint is None:
-            seg, t, ex, ey = self._project_global(pts)
-        else:
-            seg, t, ex, ey = self._project_hinted(pts, np.asarray(hint), window_m)
+        if hint is not None:
+            return self.project_xy(pts[:, 0], pts[:, 1], np.asarray(hint), window_m)
+        seg, t, ex, ey = self._project_global(pts)
         s = self.s[seg] + t * self.seg_len[seg]
         s = np.where(s >= self.length, s - self.length, s)
         # The side is the sign of cross(segment, point - foot); the size is |point - foot|, which is also right when
@@ -452,16 +439,29 @@ class Track:
         d = np.copysign(np.hypot(ex, ey), cross)
         return Projection(s=s, d=d, index=seg, heading=self.heading[seg])
 
+    def project_xy(self, x: np.ndarray, y: np.ndarray, hint: np.ndarray, window_m: float | None = None) -> Projection:
+        """:meth:`project` with a hint, for coordinates given as two (n,) arrays (compiled; the env's hot path)."""
+        n = len(x)
+        if np.shape(hint) != (n,):
+            raise ValueError(f"hint must have shape ({n},), got {np.shape(hint)}")
+        win = self._window(window_m)
+        seg, s, d, heading = np.empty(n, dtype=np.intp), np.empty(n), np.empty(n), np.empty(n)
+        _kernels.project_hinted(
+            np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
+            np.asarray(hint, dtype=np.int64), self._table, win.half, win.inside, self.s, self.seg_len, self.heading,
+            self.length, seg, s, d, heading,
+        )  # fmt: skip
+        return Projection(s=s, d=d, index=seg, heading=heading)
+
     @staticmethod
     def _nearest(
-        x: np.ndarray, y: np.ndarray, tables: np.ndarray, penalty: np.ndarray | None
+        x: np.ndarray, y: np.ndarray, tables: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Nearest candidate per row: (candidate column, t, ex, ey) where (ex, ey) = point - foot.
 
         Args:
             x, y: (n, 1) point coordinates, m.
             tables: (5, n, m) candidate segments [x0, y0, dx, dy, 1/len^2] per point.
-            penalty: (n, m) added to the squared distance (inf excludes a candidate), or None.
         """
         x0, y0, dx, dy, inv_len2 = tables
         px = x - x0
@@ -475,8 +475,6 @@ class Track:
         ey = py - t * dy
         dist2 = ex * ex
         dist2 += ey * ey
-        if penalty is not None:
-            dist2 += penalty
         k = dist2.argmin(axis=1)
         rows = np.arange(len(k))
         return k, t[rows, k], ex[rows, k], ey[rows, k]
@@ -488,20 +486,9 @@ class Track:
         tables = self._table[:, None, :]
         for lo in range(0, n, step):
             chunk = pts[lo : lo + step]
-            k, t, ex, ey = self._nearest(chunk[:, 0:1], chunk[:, 1:2], tables, None)
+            k, t, ex, ey = self._nearest(chunk[:, 0:1], chunk[:, 1:2], tables)
             out[:, lo : lo + step] = k, t, ex, ey
         return out[0].astype(np.intp), out[1], out[2], out[3]
-
-    def _project_hinted(
-        self, pts: np.ndarray, hint: np.ndarray, window_m: float | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        if hint.shape != (len(pts),):
-            raise ValueError(f"hint must have shape ({len(pts)},), got {hint.shape}")
-        win = self._window(window_m)
-        hint = hint.astype(np.intp, copy=False) % len(self.centre)
-        penalty = None if win.penalty is None else win.penalty[hint]
-        k, t, ex, ey = self._nearest(pts[:, 0:1], pts[:, 1:2], win.tables[:, hint], penalty)
-        return win.segment[hint + k], t, ex, ey
 
     # ------------------------------------------------------------------ look-ups along the arc length
 
@@ -561,33 +548,23 @@ class Track:
         """
         pts = np.asarray(xy, dtype=np.float64)
         proj = self.project(pts) if projection is None else projection
-        seg = proj.index
-        ds = proj.s - self.s[seg]
-        ds[ds < 0.0] += self.length  # segment N-1 ends at s = length, reported as 0
-        np.minimum(ds, self.seg_len[seg], out=ds)
-        # Ray from the projected centre-line point (the foot) through the point, unit length.
-        ray = pts - self.centre[seg]
-        ray -= self.seg_dir[seg] * ds[:, None]
-        dist = np.abs(proj.d)
-        ray /= np.maximum(dist, 1e-12)[:, None]
-        rx, ry = ray[:, 0:1], ray[:, 1:2]
-        # Edge segments near the projected one, on the side of the point: (n, 4, 2m+1) [x0 - foot, y0 - foot, bx, by].
-        e = self._edge_view[(proj.d < 0.0).astype(np.intp), :, seg]
-        ax = e[:, 0] - (pts[:, 0:1] - rx * dist[:, None])
-        ay = e[:, 1] - (pts[:, 1:2] - ry * dist[:, None])
-        bx, by = e[:, 2], e[:, 3]
-        denom = rx * by - ry * bx
-        denom[np.abs(denom) < 1e-15] = np.nan  # ray parallel to that edge segment: no hit (nan compares False)
-        mu = (ax * by - ay * bx) / denom  # distance along the ray to the edge segment's line
-        lam = (ax * ry - ay * rx) / denom  # where on the edge segment that is, 0..1
-        mu[~((lam >= 0.0) & (lam <= 1.0) & (mu > 0.0))] = np.inf
-        reach = mu.min(axis=1)
-        missed = ~np.isfinite(reach)
+        return self.contains_xy(pts[:, 0], pts[:, 1], proj)
+
+    def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
+        """:meth:`contains` for coordinates given as two (n,) arrays and their projection (compiled)."""
+        proj = projection
+        n = len(x)
+        out, missed = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+        _kernels.contains(
+            np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
+            proj.index.astype(np.int64, copy=False), proj.s, proj.d, self.s, self.seg_len, self.centre, self.seg_dir,
+            self._edge_table, _EDGE_NEIGHBOURS, self.length, out, missed,
+        )  # fmt: skip
         if missed.any():
             # No edge met nearby (only with odd geometry): fall back to the interpolated vertex widths.
             w_left, w_right = self.widths_at(proj.s[missed])
-            reach[missed] = np.where(proj.d[missed] >= 0.0, w_left, w_right)
-        return np.asarray((dist <= reach) | (dist <= 1e-12))
+            out[missed] = np.abs(proj.d[missed]) <= np.where(proj.d[missed] >= 0.0, w_left, w_right)
+        return out
 
     # ------------------------------------------------------------------ other
 

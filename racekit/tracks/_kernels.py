@@ -1,0 +1,131 @@
+"""Compiled twins of :meth:`Track.project` (hinted) and :meth:`Track.contains`.
+
+They compute exactly what the numpy versions compute (same candidates, same tie-break, same edge test) in one
+loop per point, without the dozen temporary arrays a numpy call chain needs: the env calls them every step, where
+numpy's per-call overhead, not arithmetic, was the cost.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def project_hinted(
+    px: np.ndarray,
+    py: np.ndarray,
+    hint: np.ndarray,
+    table: np.ndarray,
+    half: int,
+    inside: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    heading: np.ndarray,
+    length: float,
+    seg_out: np.ndarray,
+    s_out: np.ndarray,
+    d_out: np.ndarray,
+    heading_out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Nearest point on the segments within the window of each hint, as (segment, s, d, heading).
+
+    Args:
+        px, py: (n,) points.
+        hint: (n,) segment indices.
+        table: (5, N) [x0, y0, dx, dy, 1/len^2] per centre segment.
+        half: window half-width in segments.
+        inside: (N, 2 half + 1) which offsets of the window are within its arc length.
+        s_vertex, seg_len, heading: the track's arrays.
+        length: the track length.
+        seg_out, s_out, d_out, heading_out: (n,) outputs, as in :class:`Projection`.
+    """
+    n_seg = table.shape[1]
+    for i in range(px.shape[0]):
+        h = hint[i] % n_seg
+        best = np.inf
+        best_j, best_t, best_ex, best_ey = h, 0.0, 0.0, 0.0
+        for k in range(2 * half + 1):
+            if not inside[h, k]:
+                continue
+            j = (h + k - half) % n_seg
+            qx = px[i] - table[0, j]
+            qy = py[i] - table[1, j]
+            t = (qx * table[2, j] + qy * table[3, j]) * table[4, j]
+            t = min(max(t, 0.0), 1.0)
+            ex = qx - t * table[2, j]
+            ey = qy - t * table[3, j]
+            d2 = ex * ex + ey * ey
+            if d2 < best:
+                best, best_j, best_t, best_ex, best_ey = d2, j, t, ex, ey
+        s = s_vertex[best_j] + best_t * seg_len[best_j]
+        if s >= length:
+            s -= length
+        # The side is the sign of cross(segment, point - foot); the size is |point - foot|.
+        cross = table[2, best_j] * best_ey - table[3, best_j] * best_ex
+        seg_out[i] = best_j
+        s_out[i] = s
+        d_out[i] = math.copysign(math.sqrt(best), cross)
+        heading_out[i] = heading[best_j]
+
+
+@numba.njit(cache=True)
+def contains(
+    px: np.ndarray,
+    py: np.ndarray,
+    seg: np.ndarray,
+    s_proj: np.ndarray,
+    d: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    edges: np.ndarray,
+    neighbours: int,
+    length: float,
+    out: np.ndarray,
+    missed: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """On-road test along the ray from the centre-line foot through each point (see :meth:`Track.contains`).
+
+    Args:
+        edges: (2, 4, N) per side (0 left, 1 right) [x0, y0, bx, by] of each edge segment.
+        out: (n,) result.
+        missed: (n,) set where no nearby edge segment was met (the caller falls back to interpolated widths).
+    """
+    n_seg = seg_dir.shape[0]
+    for i in range(px.shape[0]):
+        j = seg[i]
+        ds = s_proj[i] - s_vertex[j]
+        if ds < 0.0:
+            ds += length
+        ds = min(ds, seg_len[j])
+        dist = abs(d[i])
+        missed[i] = False
+        if dist <= 1e-12:
+            out[i] = True
+            continue
+        rx = (px[i] - centre[j, 0] - seg_dir[j, 0] * ds) / max(dist, 1e-12)
+        ry = (py[i] - centre[j, 1] - seg_dir[j, 1] * ds) / max(dist, 1e-12)
+        side = 1 if d[i] < 0.0 else 0
+        foot_x = px[i] - rx * dist
+        foot_y = py[i] - ry * dist
+        reach = np.inf
+        for k in range(-neighbours, neighbours + 1):
+            e = (j + k) % n_seg
+            ax = edges[side, 0, e] - foot_x
+            ay = edges[side, 1, e] - foot_y
+            bx = edges[side, 2, e]
+            by = edges[side, 3, e]
+            denom = rx * by - ry * bx
+            if abs(denom) < 1e-15:
+                continue
+            mu = (ax * by - ay * bx) / denom
+            lam = (ax * ry - ay * rx) / denom
+            if lam >= 0.0 and lam <= 1.0 and mu > 0.0 and mu < reach:
+                reach = mu
+        if not math.isfinite(reach):
+            missed[i] = True
+        out[i] = dist <= reach
