@@ -73,7 +73,13 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def snapshot(track: Track, state: CarState, hint: np.ndarray | None, previous: Snapshot | None = None) -> Snapshot:
+def snapshot(
+    track: Track,
+    state: CarState,
+    hint: np.ndarray | None,
+    previous: Snapshot | None = None,
+    window_m: float | None = None,
+) -> Snapshot:
     """Project the cars onto the track and measure them.
 
     Args:
@@ -82,11 +88,21 @@ def snapshot(track: Track, state: CarState, hint: np.ndarray | None, previous: S
         hint: the previous segment indices (keeps the projection right where a centre line crosses itself), or
             None for a global search (after a reset).
         previous: the snapshot one step earlier, to accumulate ``distance``; None at the start of an episode.
+        window_m: half-width of the hinted projection's search, m of arc length (see :meth:`Track.project`).
     """
+    if hint is not None and previous is not None:
+        proj, on_road, heading_error, centreline_speed, speed, distance = track.follow(
+            state.x, state.y, state.yaw, state.vx, state.vy, hint, previous.s, previous.distance, window_m
+        )
+        return Snapshot(
+            x=state.x.copy(), y=state.y.copy(), yaw=state.yaw.copy(), speed=speed, centreline_speed=centreline_speed,
+            s=proj.s, d=proj.d, index=proj.index, heading_error=heading_error, on_road=on_road, distance=distance,
+            damage=state.damage.copy(),
+        )  # fmt: skip
     if hint is None:
         proj = track.project(np.stack([state.x, state.y], axis=1))
     else:
-        proj = track.project_xy(state.x, state.y, hint)
+        proj = track.project_xy(state.x, state.y, hint, window_m)
     heading_error = wrap_angle(state.yaw - proj.heading)
     if previous is None:
         distance = np.zeros(state.x.shape[0])
@@ -155,4 +171,5 @@ class StepContext:
             assert self.failed is not None and self.truncated is not None
             self.any_ended = bool(self.failed.any() or self.truncated.any())
         return self.any_ended
+
     rng: np.random.Generator = field(default_factory=np.random.default_rng)

@@ -40,9 +40,14 @@ class ActionMap:
 ACTIONS: Registry[ActionMap] = Registry("action space")
 
 
+def _unit(a: np.ndarray) -> np.ndarray:
+    """Clip to [-1, 1] (np.minimum/np.maximum: np.clip costs several times more per call on small arrays)."""
+    return np.minimum(np.maximum(a, -1.0), 1.0)
+
+
 def _pedals(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """One axis for both pedals: positive = throttle, negative = brake."""
-    return np.clip(a, 0.0, 1.0), np.clip(-a, 0.0, 1.0)
+    """One axis (already in [-1, 1]) for both pedals: positive = throttle, negative = brake."""
+    return np.maximum(a, 0.0), np.maximum(-a, 0.0)
 
 
 class SteerRateParams(Params):
@@ -69,10 +74,10 @@ class ThrottleSteerRate(ActionMap):
         self.steering[index] = 0.0
 
     def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
-        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.n, 2), -1.0, 1.0)
+        a = _unit(np.asarray(actions, dtype=np.float64).reshape(self.n, 2))
         throttle, brake = _pedals(a[:, 0])
-        previous = self.steering.copy()
-        self.steering = np.clip(self.steering + a[:, 1] * self.rate, -1.0, 1.0)
+        previous = self.steering
+        self.steering = _unit(previous + a[:, 1] * self.rate)
         # The rate actually applied (saturated at full lock), as the thesis's s_dot / s_dot_max.
         rate = (self.steering - previous) / self.rate
         steer = self.steering * self.world.vehicle.max_steer_rad
@@ -97,7 +102,7 @@ class ThrottleSteer(ActionMap):
         self.previous[index] = 0.0
 
     def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
-        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.n, 2), -1.0, 1.0)
+        a = _unit(np.asarray(actions, dtype=np.float64).reshape(self.n, 2))
         throttle, brake = _pedals(a[:, 0])
         rate = (a[:, 1] - self.previous) / 2.0
         self.previous = a[:, 1].copy()

@@ -253,8 +253,15 @@ def _advance_car(
 
 @numba.njit(cache=True)
 def _advance_serial(
-    st: np.ndarray, gear: np.ndarray, cmd: np.ndarray, k: np.ndarray, ratios: np.ndarray, curve_rpm: np.ndarray,
-    curve_frac: np.ndarray, n_sub: int, dt: float,
+    st: np.ndarray,
+    gear: np.ndarray,
+    cmd: np.ndarray,
+    k: np.ndarray,
+    ratios: np.ndarray,
+    curve_rpm: np.ndarray,
+    curve_frac: np.ndarray,
+    n_sub: int,
+    dt: float,
 ) -> None:  # pragma: no cover - compiled
     for i in range(st.shape[1]):
         _advance_car(i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt)
@@ -262,8 +269,15 @@ def _advance_serial(
 
 @numba.njit(cache=True, parallel=True)
 def _advance_parallel(
-    st: np.ndarray, gear: np.ndarray, cmd: np.ndarray, k: np.ndarray, ratios: np.ndarray, curve_rpm: np.ndarray,
-    curve_frac: np.ndarray, n_sub: int, dt: float,
+    st: np.ndarray,
+    gear: np.ndarray,
+    cmd: np.ndarray,
+    k: np.ndarray,
+    ratios: np.ndarray,
+    curve_rpm: np.ndarray,
+    curve_frac: np.ndarray,
+    n_sub: int,
+    dt: float,
 ) -> None:  # pragma: no cover - compiled
     for i in numba.prange(st.shape[1]):
         _advance_car(i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt)

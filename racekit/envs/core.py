@@ -91,7 +91,12 @@ class RaceCore:
         self.elapsed = np.zeros(n)
         self.target_distance = np.full(n, self.fraction * self.track.length)
         self.snap: Snapshot | None = None
+        self._last_obs: np.ndarray | None = None
         self.render_mode: str | None = None  # read by SB3's VecEnv
+        # The hinted projection searches as far as a car can go in three steps at its top speed (at least a few
+        # segments), not the default 5 % of a lap: on a 4 km circuit that is 10x fewer candidates per car.
+        top = self.vehicle.gearing_top_speed_mps
+        self._window_m = float(min(0.05 * self.track.length, max(3.0 * top * self.dt, 4.0 * self.track.seg_len.max())))
         self._names = np.array([name for name, _ in self.terminations], dtype=object)
         self._no_reason = np.full(n, "", dtype=object)
 
@@ -120,7 +125,32 @@ class RaceCore:
         idx = np.arange(self.n) if index is None else np.asarray(index)
         if idx.size:
             self._place(idx)
-        return self._observe(self._context(np.zeros((self.n, *self.action_shape)), np.zeros(self.n)))
+        if index is None or self._last_obs is None:
+            obs = self._observe(self._context(np.zeros((self.n, *self.action_shape)), np.zeros(self.n)))
+        else:
+            # Only the new episodes need observing; the other cars' observations are the last step's.
+            obs = self._last_obs.copy()
+            obs[idx] = self._observe(self._subset_context(idx))
+        self._last_obs = obs
+        return obs
+
+    def _subset_context(self, idx: np.ndarray) -> StepContext:
+        """A context of cars ``idx`` only, at rest (for observing fresh episodes)."""
+        assert self.snap is not None
+        snap, k = self.snap.take(idx), idx.size
+        return StepContext(
+            track=self.track,
+            state=self.backend.state.take(idx),
+            before=snap,
+            after=snap,
+            action=np.zeros((k, *self.action_shape)),
+            steer_rate=np.zeros(k),
+            dt=self.dt,
+            steps=self.steps[idx],
+            elapsed=self.elapsed[idx],
+            target_distance=self.target_distance[idx],
+            rng=self.rng,
+        )
 
     @property
     def action_shape(self) -> tuple[int, ...]:
@@ -180,7 +210,8 @@ class RaceCore:
 
     def _observe(self, ctx: StepContext) -> np.ndarray:
         obs = np.concatenate([o(ctx) for o in self.observers], axis=1, dtype=np.float32)
-        return np.clip(obs, self._obs_low, self._obs_high, out=obs)
+        np.maximum(obs, self._obs_low, out=obs)
+        return np.minimum(obs, self._obs_high, out=obs)
 
     def step(self, actions: np.ndarray) -> StepResult:
         """Advance every car by one action period."""
@@ -191,7 +222,9 @@ class RaceCore:
         self.steps += 1
         self.elapsed += self.dt
         self.total_steps += self.n
-        self.snap = snapshot(self.track, self.backend.state, hint=before.index, previous=before)
+        self.snap = snapshot(
+            self.track, self.backend.state, hint=before.index, previous=before, window_m=self._window_m
+        )
         self._update_grade(slice(None))
         ctx = self._context(np.asarray(actions), steer_rate, before=before)
 
@@ -226,8 +259,9 @@ class RaceCore:
             if self.increment > 0.0 and self.total_steps > self.learning_starts:
                 self.fraction = min(self.fraction + self.increment, self.final_fraction)
         completion = self.snap.distance / self.track.length
+        self._last_obs = self._observe(ctx)
         return StepResult(
-            obs=self._observe(ctx),
+            obs=self._last_obs,
             reward=reward,
             terminated=failed | success,
             truncated=timed_out & ~(failed | success),

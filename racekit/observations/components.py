@@ -83,9 +83,7 @@ def _speed_scale(params: SpeedParams, world: World) -> float:
         return 1.0
     if params.scale_mps is not None:
         return 1.0 / params.scale_mps
-    v = world.vehicle
-    top = v.engine.redline_rpm * 2 * math.pi / 60 * v.wheel_radius_m / (v.gearbox.ratios[-1] * v.gearbox.final_drive)
-    return 1.0 / min(top, v.max_speed_mps or math.inf)
+    return 1.0 / world.vehicle.gearing_top_speed_mps
 
 
 @OBSERVATIONS.register("speed", SpeedParams)

@@ -22,14 +22,15 @@ class LidarGrid:
 
     Args:
         segments: ``(M, 4)`` rows ``[x0, y0, x1, y1]``.
-        cell_size: cell side, m; default: about four mean segment lengths.
+        cell_size: cell side, m; default 1.5 mean segment lengths (fastest on ovals, circuits and DeepRacer tracks
+            alike, measured over 0.5-8).
     """
 
     def __init__(self, segments: np.ndarray, cell_size: float | None = None) -> None:
         segments = np.ascontiguousarray(segments, dtype=np.float64)
         lengths = np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1])
         if cell_size is None:
-            cell_size = max(4.0 * float(np.mean(lengths)), 1e-3)
+            cell_size = max(1.5 * float(np.mean(lengths)), 1e-3)
         lo = np.minimum(segments[:, :2], segments[:, 2:]).min(axis=0) - cell_size
         hi = np.maximum(segments[:, :2], segments[:, 2:]).max(axis=0) + cell_size
         shape = np.ceil((hi - lo) / cell_size).astype(np.int64)
@@ -61,7 +62,13 @@ def _bucket(segments: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: 
 
 
 def cast_rays(
-    grid: LidarGrid, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, angles: np.ndarray, max_range: float
+    grid: LidarGrid,
+    x: np.ndarray,
+    y: np.ndarray,
+    yaw: np.ndarray,
+    angles: np.ndarray,
+    max_range: float,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Distance to the first edge along each ray, ``max_range`` where nothing is hit.
 
@@ -70,11 +77,13 @@ def cast_rays(
         x, y, yaw: ``(N,)`` ray origins and headings (rad).
         angles: ``(R,)`` ray angles relative to the heading, rad.
         max_range: m.
+        out: ``(N, R)`` array to fill (float32 or float64); default a new float32 array.
 
     Returns:
-        ``(N, R)`` float32 distances.
+        ``(N, R)`` distances.
     """
-    out = np.empty((x.shape[0], angles.shape[0]), dtype=np.float32)
+    if out is None:
+        out = np.empty((x.shape[0], angles.shape[0]), dtype=np.float32)
     kernel = _cast_parallel if x.shape[0] * angles.shape[0] >= PARALLEL_FROM_RAYS else _cast
     kernel(
         grid.segments,
@@ -88,7 +97,8 @@ def cast_rays(
         np.ascontiguousarray(x, dtype=np.float64),
         np.ascontiguousarray(y, dtype=np.float64),
         np.ascontiguousarray(yaw, dtype=np.float64),
-        np.ascontiguousarray(angles, dtype=np.float64),
+        np.cos(angles),
+        np.sin(angles),
         float(max_range),
         out,
     )
@@ -109,18 +119,21 @@ def _cast_car(
     xs: np.ndarray,
     ys: np.ndarray,
     yaws: np.ndarray,
-    angles: np.ndarray,
+    cos_a: np.ndarray,
+    sin_a: np.ndarray,
     max_range: float,
     out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Cast every ray of car ``i``."""
     big = 1e300
+    cos_yaw = math.cos(yaws[i])
+    sin_yaw = math.sin(yaws[i])
     ox = xs[i]
     oy = ys[i]
-    for j in range(angles.shape[0]):
-        a = yaws[i] + angles[j]
-        dx = math.cos(a)
-        dy = math.sin(a)
+    for j in range(cos_a.shape[0]):
+        # Ray direction: the car's heading rotated by the ray angle (one cos/sin per car, not per ray).
+        dx = cos_yaw * cos_a[j] - sin_yaw * sin_a[j]
+        dy = sin_yaw * cos_a[j] + cos_yaw * sin_a[j]
         best = max_range
         # Enter the grid (the origin may lie outside it when a car is far off the road).
         lx = (ox - gx0) / cell
@@ -212,12 +225,13 @@ def _cast(
     xs: np.ndarray,
     ys: np.ndarray,
     yaws: np.ndarray,
-    angles: np.ndarray,
+    cos_a: np.ndarray,
+    sin_a: np.ndarray,
     max_range: float,
     out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     for i in range(xs.shape[0]):
-        _cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, xs, ys, yaws, angles, max_range, out)
+        _cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, xs, ys, yaws, cos_a, sin_a, max_range, out)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -233,9 +247,10 @@ def _cast_parallel(
     xs: np.ndarray,
     ys: np.ndarray,
     yaws: np.ndarray,
-    angles: np.ndarray,
+    cos_a: np.ndarray,
+    sin_a: np.ndarray,
     max_range: float,
     out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     for i in numba.prange(xs.shape[0]):
-        _cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, xs, ys, yaws, angles, max_range, out)
+        _cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, xs, ys, yaws, cos_a, sin_a, max_range, out)

@@ -129,3 +129,53 @@ def contains(
         if not math.isfinite(reach):
             missed[i] = True
         out[i] = dist <= reach
+
+
+@numba.njit(cache=True)
+def follow(
+    px: np.ndarray,
+    py: np.ndarray,
+    yaw: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    hint: np.ndarray,
+    prev_s: np.ndarray,
+    prev_distance: np.ndarray,
+    table: np.ndarray,
+    half: int,
+    inside: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    heading: np.ndarray,
+    length: float,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    edges: np.ndarray,
+    neighbours: int,
+    out: np.ndarray,
+    seg_out: np.ndarray,
+    on_out: np.ndarray,
+    missed: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """One step of tracking N cars: hinted projection, on-road test, and the quantities every step needs.
+
+    Args:
+        px, py, yaw, vx, vy: (n,) pose and body-frame velocity.
+        hint, prev_s, prev_distance: (n,) the previous step's segment, arc position and distance driven.
+        out: (7, n) rows s, d, heading, heading error, speed along the centre line, speed, distance driven.
+        seg_out, on_out, missed: (n,) segment, on road, on-road test fell back to interpolated widths.
+    """
+    project_hinted(
+        px, py, hint, table, half, inside, s_vertex, seg_len, heading, length, seg_out, out[0], out[1], out[2]
+    )
+    contains(
+        px, py, seg_out, out[0], out[1], s_vertex, seg_len, centre, seg_dir, edges, neighbours, length, on_out, missed
+    )
+    for i in range(px.shape[0]):
+        err = (yaw[i] - out[2, i] + math.pi) % (2.0 * math.pi) - math.pi
+        out[3, i] = err
+        # v . t_hat (thesis eq. 8): the body-frame velocity rotated by the heading error.
+        out[4, i] = vx[i] * math.cos(err) - vy[i] * math.sin(err)
+        out[5, i] = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
+        ds = (out[0, i] - prev_s[i] + 0.5 * length) % length - 0.5 * length
+        out[6, i] = prev_distance[i] + ds

@@ -550,6 +550,48 @@ class Track:
         proj = self.project(pts) if projection is None else projection
         return self.contains_xy(pts[:, 0], pts[:, 1], proj)
 
+    def follow(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        vx: np.ndarray,
+        vy: np.ndarray,
+        hint: np.ndarray,
+        prev_s: np.ndarray,
+        prev_distance: np.ndarray,
+        window_m: float | None = None,
+    ) -> tuple[Projection, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One compiled call for what an env needs each step: the hinted :meth:`project_xy`, :meth:`contains_xy`,
+        the heading error, the speed along the centre line, the speed and the distance driven.
+
+        Args:
+            x, y, yaw: (n,) pose, m and rad.
+            vx, vy: (n,) body-frame velocity, m/s.
+            hint, prev_s, prev_distance: (n,) the previous step's segment, arc position and distance driven.
+            window_m: see :meth:`project`.
+
+        Returns:
+            (projection, on_road, heading_error, centreline_speed, speed, distance).
+        """
+        n = len(x)
+        win = self._window(window_m)
+        out = np.empty((7, n))
+        seg, on_road, missed = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+        f64 = np.float64
+        _kernels.follow(
+            np.ascontiguousarray(x, dtype=f64), np.ascontiguousarray(y, dtype=f64),
+            np.ascontiguousarray(yaw, dtype=f64), np.ascontiguousarray(vx, dtype=f64),
+            np.ascontiguousarray(vy, dtype=f64), np.asarray(hint, dtype=np.int64), prev_s, prev_distance,
+            self._table, win.half, win.inside, self.s, self.seg_len, self.heading, self.length, self.centre,
+            self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS, out, seg, on_road, missed,
+        )  # fmt: skip
+        proj = Projection(s=out[0], d=out[1], index=seg, heading=out[2])
+        if missed.any():
+            w_left, w_right = self.widths_at(proj.s[missed])
+            on_road[missed] = np.abs(proj.d[missed]) <= np.where(proj.d[missed] >= 0.0, w_left, w_right)
+        return proj, on_road, out[3], out[4], out[5], out[6]
+
     def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
         """:meth:`contains` for coordinates given as two (n,) arrays and their projection (compiled)."""
         proj = projection

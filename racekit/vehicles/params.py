@@ -196,6 +196,16 @@ class VehicleParams(Params):
         return self.wheelbase_m - self.cg_to_front_m
 
     @property
+    def gearing_top_speed_mps(self) -> float:
+        """Speed at the redline in top gear, or the governor if lower, m/s: no car of these params goes faster
+        on the flat (drag usually stops it earlier)."""
+        import math
+
+        top = self.engine.redline_rpm * 2 * math.pi / 60 * self.wheel_radius_m
+        top /= self.gearbox.ratios[-1] * self.gearbox.final_drive
+        return min(top, self.max_speed_mps or math.inf)
+
+    @property
     def max_steer_rad(self) -> float:
         import math
 

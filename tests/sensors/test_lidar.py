@@ -22,7 +22,7 @@ import shapely
 from racekit.backends.base import CarState
 from racekit.context import Snapshot, StepContext, World
 from racekit.observations import OBSERVATIONS, components
-from racekit.sensors.lidar import LidarGrid, _cast, cast_rays
+from racekit.sensors.lidar import LidarGrid, cast_rays
 from racekit.tracks import TRACKS, Track
 from racekit.tracks.builders import DeepRacerParams, TumParams
 from racekit.vehicles.params import VehicleParams
@@ -76,22 +76,7 @@ def _kernel64(
 ) -> np.ndarray:
     """The compiled kernel with a float64 output (cast_rays rounds to float32 for the observation)."""
     out = np.empty((x.size, angles.size), dtype=np.float64)
-    _cast(
-        grid.segments,
-        grid.cell_start,
-        grid.cell_items,
-        grid.origin[0],
-        grid.origin[1],
-        grid.cell_size,
-        grid.nx,
-        grid.ny,
-        np.ascontiguousarray(x, dtype=np.float64),
-        np.ascontiguousarray(y, dtype=np.float64),
-        np.ascontiguousarray(yaw, dtype=np.float64),
-        np.ascontiguousarray(angles, dtype=np.float64),
-        float(max_range),
-        out,
-    )
+    cast_rays(grid, x, y, yaw, angles, max_range, out=out)
     return out
 
 
