@@ -24,6 +24,7 @@ commands:
   train [OVERRIDES...]             train an experiment (Hydra overrides, -m for a sweep)
   evaluate RUN_DIR [OVERRIDES...]  evaluate a trained run (track=, vehicle=, backend=, episodes=N, model=stage_K)
   list [GROUP]                     every config option and registered component, with its source
+  bench [track=NAME] [quick=true]  simulator and training throughput, beside references measured in the same run
 
 examples:
   racekit train
@@ -166,6 +167,12 @@ def list_command(args: list[str]) -> int:
     return 0
 
 
+def bench_command(args: list[str]) -> int:
+    from racekit.bench import main as bench_main
+
+    return bench_main(args)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``racekit`` console script."""
     args = list(sys.argv[1:] if argv is None else argv)
@@ -173,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
         print(USAGE)
         return 0
     command, rest = args[0], args[1:]
-    commands = {"train": train_command, "evaluate": evaluate_command, "list": list_command}
+    commands = {"train": train_command, "evaluate": evaluate_command, "list": list_command, "bench": bench_command}
     if command not in commands:
         print(f"racekit: unknown command '{command}'\n\n{USAGE}", file=sys.stderr)
         return 2

@@ -99,6 +99,9 @@ class RaceCore:
         self._window_m = float(min(0.05 * self.track.length, max(3.0 * top * self.dt, 4.0 * self.track.seg_len.max())))
         self._names = np.array([name for name, _ in self.terminations], dtype=object)
         self._no_reason = np.full(n, "", dtype=object)
+        self._no_lap = np.full(n, np.nan)
+        self._no_reason.setflags(write=False)
+        self._no_lap.setflags(write=False)
 
     # -- stage -------------------------------------------------------------------------------------------------
 
@@ -237,7 +240,7 @@ class RaceCore:
         for k, (name, term) in enumerate(self.terminations):
             fired = term(ctx)
             if fired.any():  # the common case, nothing fired, costs one reduction
-                fired &= code < 0
+                fired = fired & (code < 0)
                 code[fired] = k
                 penalty[fired] += term.penalty
                 ended[term.kind] |= fired
@@ -250,8 +253,9 @@ class RaceCore:
             reward += term(ctx)
         reason = np.where(code >= 0, self._names[code], "") if (code >= 0).any() else self._no_reason
 
-        lap_time = np.full(self.n, np.nan)
+        lap_time = self._no_lap
         if success.any():
+            lap_time = np.full(self.n, np.nan)
             # Interpolate within the step, so lap times are not quantised to the action period.
             gained = np.maximum(self.snap.distance - before.distance, 1e-9)
             over = np.clip((self.snap.distance - self.target_distance) / gained, 0.0, 1.0)

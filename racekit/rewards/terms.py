@@ -50,7 +50,9 @@ class RewardTerm:
         ended = ctx.ended_any()
         if self.when == "failure" and not ended:
             return np.zeros(ctx.steps.shape[0])
-        value = np.asarray(self.fn(ctx), dtype=np.float64) * self.weight
+        value = self.fn(ctx)
+        if self.weight != 1.0:
+            value = value * self.weight
         if self.when == "always" or not ended:
             return value
         assert ctx.failed is not None and ctx.truncated is not None

@@ -35,7 +35,8 @@ class Termination:
         self.fn = fn
 
     def __call__(self, ctx: StepContext) -> np.ndarray:
-        return np.asarray(self.fn(ctx), dtype=bool)
+        """``(N,)`` bool: where this termination fires."""
+        return self.fn(ctx)
 
 
 TERMINATIONS: Registry[Termination] = Registry("termination")
