@@ -102,10 +102,7 @@ def _reference_step(spec: ExperimentSpec, seed: int = 0) -> Callable[[], Any]:
         for ring in (l_edge, r_edge):
             hit = ring.intersection(ray)
             if not hit.is_empty:
-                if hit.geom_type == "MultiPoint":
-                    nearest = min(hit.geoms, key=lambda p: point.distance(p))
-                else:
-                    nearest = hit
+                nearest = min(hit.geoms, key=point.distance) if hit.geom_type == "MultiPoint" else hit
                 closest = min(closest, point.distance(nearest))
         return closest
 

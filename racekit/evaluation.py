@@ -25,24 +25,13 @@ def run_episodes(spec: ExperimentSpec, policy: Policy, episodes: int, seed: int 
     records = []
     for episode in range(episodes):
         obs, info = env.reset(seed=(seed if seed is not None else spec.seed) + episode)
-        rows = [[episode, 0.0, info["x"], info["y"], info["s"], info["speed"], 0.0, info["gear"]]]
+        rows = [_row(env, episode, info)]
         done, ret = False, 0.0
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy(obs))
             ret += reward
             done = terminated or truncated
-            rows.append(
-                [
-                    episode,
-                    info["elapsed"],
-                    info["x"],
-                    info["y"],
-                    info["s"],
-                    info["speed"],
-                    info["completion"],
-                    info["gear"],
-                ]
-            )
+            rows.append(_row(env, episode, info))
         lap = info.get("lap_time")
         records.append(
             {
@@ -56,6 +45,16 @@ def run_episodes(spec: ExperimentSpec, policy: Policy, episodes: int, seed: int 
             }
         )
     return records
+
+
+def _row(env: RaceEnv, episode: int, info: dict[str, Any]) -> list[Any]:
+    """One trajectory row (``TRAJECTORY_FIELDS``) of car 0."""
+    snap, state = env.core.snap, env.core.backend.state
+    assert snap is not None
+    return [
+        episode, info["elapsed"], float(snap.x[0]), float(snap.y[0]), info["s"], float(snap.speed[0]),
+        info["completion"], int(state.gear[0]),
+    ]  # fmt: skip
 
 
 def summarize(spec: ExperimentSpec, records: list[dict[str, Any]]) -> dict[str, Any]:

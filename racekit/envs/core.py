@@ -97,11 +97,19 @@ class RaceCore:
         # segments), not the default 5 % of a lap: on a 4 km circuit that is 10x fewer candidates per car.
         top = self.vehicle.gearing_top_speed_mps
         self._window_m = float(min(0.05 * self.track.length, max(3.0 * top * self.dt, 4.0 * self.track.seg_len.max())))
-        self._names = np.array([name for name, _ in self.terminations], dtype=object)
-        self._no_reason = np.full(n, "", dtype=object)
-        self._no_lap = np.full(n, np.nan)
-        self._no_reason.setflags(write=False)
-        self._no_lap.setflags(write=False)
+        # Per-termination lookups (index -1, no termination, reads the last entry and is masked out).
+        kinds = {"failure": 0, "success": 1, "truncation": 2}
+        self._kinds = np.array([kinds[t.kind] for _, t in self.terminations] + [-1])
+        self._penalties = np.array([t.penalty for _, t in self.terminations] + [0.0])
+        self._names = np.array([name for name, _ in self.terminations] + [""], dtype=object)
+        # Shared read-only results of a step where nothing ended.
+        self._none, self._no_reason, self._no_lap = (
+            np.zeros(n, dtype=bool),
+            np.full(n, "", dtype=object),
+            np.full(n, np.nan),
+        )
+        for arr in (self._none, self._no_reason, self._no_lap):
+            arr.setflags(write=False)
 
     # -- stage -------------------------------------------------------------------------------------------------
 
@@ -179,7 +187,9 @@ class RaceCore:
         self.steps[idx] = 0
         self.elapsed[idx] = 0.0
         self.target_distance[idx] = self.fraction * track.length
-        fresh = snapshot(track, self.backend.state.take(idx), hint=None)
+        # The start's own segment is the hint: a local search, not a global one (and right on a figure-of-eight).
+        seg0, _ = track._locate(s0)
+        fresh = snapshot(track, self.backend.state.take(idx), hint=seg0, window_m=self._window_m)
         if self.snap is None:
             self.snap = snapshot(track, self.backend.state, hint=None)
         self.snap.put(idx, fresh)
@@ -231,29 +241,34 @@ class RaceCore:
         self._update_grade(slice(None))
         ctx = self._context(np.asarray(actions), steer_rate, before=before)
 
-        # Terminations in config order; the first that fires names the reason and adds its penalty.
+        # Terminations in config order; the first that fires names the reason and adds its penalty. Most steps
+        # nothing fires: then no per-kind arrays are built at all.
         n = self.n
-        code = np.full(n, -1, dtype=np.int64)
-        penalty = np.zeros(n)
-        ended = {"failure": np.zeros(n, dtype=bool), "success": np.zeros(n, dtype=bool),
-                 "truncation": np.zeros(n, dtype=bool)}  # fmt: skip
+        code: np.ndarray | None = None
         for k, (name, term) in enumerate(self.terminations):
             fired = term(ctx)
-            if fired.any():  # the common case, nothing fired, costs one reduction
+            if fired.any():
+                if code is None:
+                    code = np.full(n, -1, dtype=np.int64)
                 fired = fired & (code < 0)
                 code[fired] = k
-                penalty[fired] += term.penalty
-                ended[term.kind] |= fired
             ctx.terminated_by[name] = fired
-        failed, success, timed_out = ended["failure"], ended["success"], ended["truncation"]
-        ctx.failed, ctx.truncated = failed, timed_out
-        ctx.any_ended = bool((failed | timed_out).any())
-        reward = penalty
-        for term in self.rewards:
-            reward += term(ctx)
-        reason = np.where(code >= 0, self._names[code], "") if (code >= 0).any() else self._no_reason
-
-        lap_time = self._no_lap
+        if code is None:
+            failed = success = timed_out = self._none
+            ctx.failed, ctx.truncated, ctx.any_ended = failed, timed_out, False
+            reward = np.zeros(n)
+            reason, lap_time = self._no_reason, self._no_lap
+        else:
+            ended = code >= 0
+            kind = self._kinds[code]
+            failed, success, timed_out = ended & (kind == 0), ended & (kind == 1), ended & (kind == 2)
+            ctx.failed, ctx.truncated = failed, timed_out
+            ctx.any_ended = bool((failed | timed_out).any())
+            reward = np.where(ended, self._penalties[code], 0.0)
+            reason = np.where(ended, self._names[code], "")
+            lap_time = self._no_lap
+        for reward_term in self.rewards:
+            reward += reward_term(ctx)
         if success.any():
             lap_time = np.full(self.n, np.nan)
             # Interpolate within the step, so lap times are not quantised to the action period.
@@ -267,8 +282,8 @@ class RaceCore:
         return StepResult(
             obs=self._last_obs,
             reward=reward,
-            terminated=failed | success,
-            truncated=timed_out & ~(failed | success),
+            terminated=self._none if code is None else failed | success,
+            truncated=self._none if code is None else timed_out & ~(failed | success),
             reason=reason,
             lap_time=lap_time,
             completion=completion,

@@ -96,15 +96,14 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
         return result.obs[0], float(result.reward[0]), bool(result.terminated[0]), bool(result.truncated[0]), info
 
     def _info(self) -> dict[str, Any]:
-        snap, st = self.core.snap, self.core.backend.state
+        """Where the car is: arc position ``s``, ``distance`` driven and lap ``completion``, ``elapsed`` seconds.
+        Everything else (pose, speed, electrics) is in ``env.unwrapped.core``."""
+        snap = self.core.snap
         assert snap is not None
+        s, distance = snap.s[0], snap.distance[0]
         return {
-            "x": float(snap.x[0]),
-            "y": float(snap.y[0]),
-            "s": float(snap.s[0]),
-            "speed": float(snap.speed[0]),
-            "distance": float(snap.distance[0]),
-            "completion": float(snap.distance[0] / self.core.track.length),
+            "s": float(s),
+            "distance": float(distance),
+            "completion": float(distance / self.core.track.length),
             "elapsed": float(self.core.elapsed[0]),
-            "gear": int(st.gear[0]),
         }

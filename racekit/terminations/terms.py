@@ -128,8 +128,11 @@ def stalled(params: StalledParams, world: World) -> Termination:
         if count is None or count.shape != ctx.steps.shape:
             count = state["count"] = np.zeros(ctx.steps.shape, dtype=np.int64)
         slow = ctx.after.centreline_speed < params.speed_mps
-        # A new episode (steps == 1) starts the count afresh.
-        count[:] = np.where(slow, np.where(ctx.steps <= 1, 1, count + 1), 0)
+        count += 1
+        count *= slow
+        fresh = ctx.steps <= 1
+        if fresh.any():  # a new episode starts the count afresh
+            count[fresh] = slow[fresh]
         return count >= need
 
     return Termination("failure", params.penalty, fn)
