@@ -112,11 +112,14 @@ def _reference_step(spec: ExperimentSpec, seed: int = 0) -> Callable[[], Any]:
         st = core.backend.state
         pos = Point(float(st.x[0]), float(st.y[0]))
         lidar_values = [ray_distance(pos, float(st.yaw[0]) + a) for a in ray_angles]
-        proj = spine.project(pos)
-        fwd = spine.interpolate((proj + 1) % spine.length)
-        bwd = spine.interpolate((proj - 1) % spine.length)
+        # As _get_obs does: the relative angle projects once (_get_spine_angle), the spine speed again
+        # (_get_spine_dist).
+        at = spine.project(pos)
+        fwd = spine.interpolate((at + 1) % spine.length)
+        bwd = spine.interpolate((at - 1) % spine.length)
         spine_angle = math.atan2(fwd.y - bwd.y, fwd.x - bwd.x)
         rel_angle = (float(st.yaw[0]) - spine_angle + math.pi) % (2 * math.pi) - math.pi
+        proj = spine.project(pos)
         dist = proj - state["last_proj"]
         state["last_proj"] = proj
         spine_speed = dist / core.dt
@@ -190,7 +193,7 @@ def run(track: str = "spielberg", seconds: float = 3.0, train_steps: int = 1500,
     from racekit.envs import RaceVecEnv
 
     torch.set_num_threads(1)
-    base = [f"track={track}", "experiment=thesis", "termination=default"]
+    base = [f"track={track}", "experiment=thesis"]
     spec = load_spec(base)
     many = load_spec([*base, "observation.lidar.rays=1080"])
     results: dict[str, Any] = {"track": track, "vehicle": spec.vehicle.name, "action_hz": spec.env.action_hz}

@@ -169,26 +169,22 @@ class RaceCore:
 
     def _place(self, idx: np.ndarray) -> None:
         track, rs, k = self.track, self.random_start, idx.size
+        s0 = self.rng.uniform(0.0, track.length, k) if rs.enabled else np.zeros(k)
+        points, heading, w_left, w_right, seg0 = track.frame_at(s0)
+        yaw = heading
         if rs.enabled:
-            s0 = self.rng.uniform(0.0, track.length, k)
-            w_left, w_right = track.widths_at(s0)
             margin = 0.5 * self.vehicle.width_m
-            d0 = self.rng.uniform(
-                -np.minimum(rs.lateral_m, np.maximum(w_right - margin, 0.0)),
-                np.minimum(rs.lateral_m, np.maximum(w_left - margin, 0.0)),
-            )
-            dpsi = np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
-        else:
-            s0, d0, dpsi = np.zeros(k), np.zeros(k), np.zeros(k)
-        heading = track.heading_at(s0)
-        xy = track.point_at(s0) + d0[:, None] * np.stack([-np.sin(heading), np.cos(heading)], axis=1)
-        self.backend.place(idx, xy[:, 0], xy[:, 1], heading + dpsi, np.full(k, rs.speed_mps))
+            room_left = np.minimum(rs.lateral_m, np.maximum(w_left - margin, 0.0))
+            room_right = np.minimum(rs.lateral_m, np.maximum(w_right - margin, 0.0))
+            d0 = self.rng.uniform(-room_right, room_left)
+            points = points + d0[:, None] * np.stack([-np.sin(heading), np.cos(heading)], axis=1)
+            yaw = heading + np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
+        self.backend.place(idx, points[:, 0], points[:, 1], yaw, np.full(k, rs.speed_mps))
         self.action_map.reset(idx)
         self.steps[idx] = 0
         self.elapsed[idx] = 0.0
         self.target_distance[idx] = self.fraction * track.length
         # The start's own segment is the hint: a local search, not a global one (and right on a figure-of-eight).
-        seg0, _ = track._locate(s0)
         fresh = snapshot(track, self.backend.state.take(idx), hint=seg0, window_m=self._window_m)
         if self.snap is None:
             self.snap = snapshot(track, self.backend.state, hint=None)

@@ -39,6 +39,14 @@ class LidarGrid:
         self.cell_size = float(cell_size)
         self.nx, self.ny = int(shape[0]), int(shape[1])
         self.cell_start, self.cell_items = _bucket(segments, lo, self.cell_size, self.nx, self.ny)
+        self._directions: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def directions(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """cos and sin of the ray angles, cached for the angles of the last call (a LiDAR's never change)."""
+        cached = self._directions
+        if cached is None or cached[0] is not angles:
+            cached = self._directions = (angles, np.cos(angles), np.sin(angles))
+        return cached[1], cached[2]
 
 
 def _bucket(segments: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
@@ -84,6 +92,7 @@ def cast_rays(
     """
     if out is None:
         out = np.empty((x.shape[0], angles.shape[0]), dtype=np.float32)
+    cos_a, sin_a = grid.directions(angles)
     kernel = _cast_parallel if x.shape[0] * angles.shape[0] >= PARALLEL_FROM_RAYS else _cast
     kernel(
         grid.segments,
@@ -97,8 +106,8 @@ def cast_rays(
         np.ascontiguousarray(x, dtype=np.float64),
         np.ascontiguousarray(y, dtype=np.float64),
         np.ascontiguousarray(yaw, dtype=np.float64),
-        np.cos(angles),
-        np.sin(angles),
+        cos_a,
+        sin_a,
         float(max_range),
         out,
     )

@@ -500,6 +500,20 @@ class Track:
         t = (s - self.s[seg]) / self.seg_len[seg]
         return seg, t
 
+    def frame_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Everything a start position needs at arc lengths ``s`` (n,), from one segment look-up.
+
+        Returns:
+            (points (n, 2), headings (n,), w_left (n,), w_right (n,), segment indices (n,)), as :meth:`point_at`,
+            :meth:`heading_at` and :meth:`widths_at` give them.
+        """
+        seg, t = self._locate(s)
+        nxt = (seg + 1) % len(self.centre)
+        points = self.centre[seg] + t[:, None] * (self.seg_dir[seg] * self.seg_len[seg][:, None])
+        w_left = self.w_left[seg] + t * (self.w_left[nxt] - self.w_left[seg])
+        w_right = self.w_right[seg] + t * (self.w_right[nxt] - self.w_right[seg])
+        return points, self.heading[seg], w_left, w_right, seg
+
     def point_at(self, s: np.ndarray) -> np.ndarray:
         """(n, 2) centre-line points at arc lengths ``s`` (n,), metres, taken modulo the length."""
         seg, t = self._locate(s)
