@@ -34,6 +34,20 @@ from racekit.vehicles.params import VehicleParams
 GRAVITY = 9.81
 
 
+class Barriers(Params):
+    """Walls beside the road: a car that reaches one bounces off and takes damage.
+
+    Args:
+        enabled: build the walls.
+        offset_m: distance from the road edge to the wall, m (0: right at the edge).
+        restitution: share of the normal speed kept after an impact, 0-1.
+    """
+
+    enabled: bool = False
+    offset_m: float = Field(1.0, ge=0.0)
+    restitution: float = Field(0.3, ge=0.0, le=1.0)
+
+
 class Simple2DParams(Params):
     """Parameters of the built-in 2D backend.
 
@@ -41,11 +55,13 @@ class Simple2DParams(Params):
         dt: internal integration step, s (at most 10 ms).
         blend_low: below this forward speed the kinematic model is used, m/s.
         blend_high: above this forward speed the dynamic model is used, m/s.
+        barriers: optional walls at an offset from the road edges; damage is the impact energy absorbed, J.
     """
 
     dt: float = Field(0.01, gt=0.0, le=0.01)
     blend_low: float = Field(1.5, ge=0.0)
     blend_high: float = Field(4.0, gt=0.0)
+    barriers: Barriers = Field(default_factory=Barriers)
 
 
 # Indices into the packed constant vector handed to the kernel (numba cannot take a pydantic model).
@@ -161,9 +177,14 @@ def _advance_car(
     curve_frac: np.ndarray,
     n_sub: int,
     dt: float,
+    walls: np.ndarray,
+    wall_seg: np.ndarray,
+    damage: np.ndarray,
+    restitution: float,
 ) -> None:  # pragma: no cover - compiled
     """Integrate car ``i`` over ``n_sub`` steps of ``dt``. ``st`` rows follow ``STATE_ROWS``; ``cmd`` rows are
-    throttle, brake, steering angle."""
+    throttle, brake, steering angle. ``walls`` (7, N) rows [x0, y0, dir_x, dir_y, length, left, right] of the centre
+    segments with the wall distances at their start (no walls: zero columns); ``wall_seg`` is each car's segment."""
     m, iz, lf, lr, h = k[0], k[1], k[2], k[3], k[4]
     mu, tb, tc, te, rw = k[5], k[6], k[7], k[8], k[9]
     final, eff, max_torque, max_power = k[10], k[11], k[12], k[13]
@@ -244,11 +265,65 @@ def _advance_car(
         s = math.sin(yaw)
         x += (u * c - v * s) * dt
         y += (u * s + v * c) * dt
+        if walls.shape[1] > 0:
+            x, y, u, v, r = _bounce(i, x, y, yaw, u, v, r, m, walls, wall_seg, damage, restitution)
     st[0, i], st[1, i], st[2, i] = x, y, (yaw + math.pi) % (2.0 * math.pi) - math.pi
     st[3, i], st[4, i], st[5, i] = u, v, r
     st[6, i], st[7, i], st[8, i] = delta, throttle, brake
     st[9, i], st[10, i], st[12, i] = engine_rpm, u, ax_prev
     gear[i] = g
+
+
+@numba.njit(cache=True, inline="always")
+def _bounce(
+    i: int,
+    x: float,
+    y: float,
+    yaw: float,
+    u: float,
+    v: float,
+    r: float,
+    m: float,
+    walls: np.ndarray,
+    wall_seg: np.ndarray,
+    damage: np.ndarray,
+    restitution: float,
+) -> tuple[float, float, float, float, float]:  # pragma: no cover - compiled
+    """Keep car ``i`` inside the walls: follow its centre segment, and at a wall remove the normal velocity
+    (keeping ``restitution`` of it, reversed), push it back to the wall and add the energy absorbed to damage."""
+    n_seg = walls.shape[1]
+    j = wall_seg[i]
+    t = 0.0
+    for _ in range(8):  # a car moves well under a segment per 10 ms step; a few hops always suffice
+        t = (x - walls[0, j]) * walls[2, j] + (y - walls[1, j]) * walls[3, j]
+        if t < 0.0:
+            j = (j - 1) % n_seg
+        elif t > walls[4, j]:
+            j = (j + 1) % n_seg
+        else:
+            break
+    wall_seg[i] = j
+    nx, ny = -walls[3, j], walls[2, j]  # left normal of the segment
+    d = (x - walls[0, j]) * nx + (y - walls[1, j]) * ny
+    k = (j + 1) % n_seg
+    w = min(max(t / walls[4, j], 0.0), 1.0)
+    limit = walls[5, j] + w * (walls[5, k] - walls[5, j]) if d > 0.0 else walls[6, j] + w * (walls[6, k] - walls[6, j])
+    if abs(d) <= limit:
+        return x, y, u, v, r
+    side = 1.0 if d > 0.0 else -1.0
+    ox, oy = side * nx, side * ny  # outward normal
+    c, s = math.cos(yaw), math.sin(yaw)
+    vwx, vwy = u * c - v * s, u * s + v * c
+    vn = vwx * ox + vwy * oy
+    if vn > 0.0:
+        damage[i] += 0.5 * m * vn * vn * (1.0 - restitution * restitution)
+        vwx -= (1.0 + restitution) * vn * ox
+        vwy -= (1.0 + restitution) * vn * oy
+    x -= (abs(d) - limit) * ox
+    y -= (abs(d) - limit) * oy
+    u = max(vwx * c + vwy * s, 0.0)
+    v = -vwx * s + vwy * c
+    return x, y, u, v, 0.5 * r
 
 
 @numba.njit(cache=True)
@@ -262,9 +337,15 @@ def _advance_serial(
     curve_frac: np.ndarray,
     n_sub: int,
     dt: float,
+    walls: np.ndarray,
+    wall_seg: np.ndarray,
+    damage: np.ndarray,
+    restitution: float,
 ) -> None:  # pragma: no cover - compiled
     for i in range(st.shape[1]):
-        _advance_car(i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt)
+        _advance_car(
+            i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt, walls, wall_seg, damage, restitution
+        )
 
 
 @numba.njit(cache=True, parallel=True)
@@ -278,9 +359,15 @@ def _advance_parallel(
     curve_frac: np.ndarray,
     n_sub: int,
     dt: float,
+    walls: np.ndarray,
+    wall_seg: np.ndarray,
+    damage: np.ndarray,
+    restitution: float,
 ) -> None:  # pragma: no cover - compiled
     for i in numba.prange(st.shape[1]):
-        _advance_car(i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt)
+        _advance_car(
+            i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt, walls, wall_seg, damage, restitution
+        )
 
 
 # Rows of the packed state array the kernel integrates (CarState fields are views of these rows).
@@ -316,6 +403,16 @@ class Simple2DBackend:
         self._curve_frac = np.ascontiguousarray(curve[:, 1])
         self._rpm_per_mps = 60.0 / (2.0 * math.pi * vehicle.wheel_radius_m) * vehicle.gearbox.final_drive
         self._kernel = _advance_parallel if n >= PARALLEL_FROM else _advance_serial
+        barriers = params.barriers
+        self._wall_seg = np.zeros(n, dtype=np.int64)
+        if barriers.enabled:
+            c = track.centre
+            self._walls = np.ascontiguousarray(np.stack([
+                c[:, 0], c[:, 1], track.seg_dir[:, 0], track.seg_dir[:, 1], track.seg_len,
+                track.w_left + barriers.offset_m, track.w_right + barriers.offset_m,
+            ]))  # fmt: skip
+        else:
+            self._walls = np.zeros((7, 0))
 
     def place(self, index: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray) -> None:
         st = self.state
@@ -329,6 +426,9 @@ class Simple2DBackend:
         st.gear[index] = gear
         st.rpm[index] = np.maximum(speed * self._rpm_per_mps * self._ratios[gear - 1], self.vehicle.engine.idle_rpm)
         st.wheel_speed[index] = speed
+        if self._walls.shape[1]:
+            xy = np.stack([np.atleast_1d(st.x[index]), np.atleast_1d(st.y[index])], axis=1)
+            self._wall_seg[index] = self.track.project(xy).index
 
     def _gear_for(self, speed: np.ndarray) -> np.ndarray:
         """The highest gear that keeps the engine above its downshift speed, so a flying start pulls."""
@@ -342,5 +442,5 @@ class Simple2DBackend:
         cmd[0], cmd[1], cmd[2] = controls.throttle, controls.brake, controls.steer
         self._kernel(
             self._packed, self.state.gear, cmd, self._constants, self._ratios, self._curve_rpm, self._curve_frac,
-            n_sub, duration / n_sub,
+            n_sub, duration / n_sub, self._walls, self._wall_seg, self.state.damage, self.params.barriers.restitution,
         )  # fmt: skip
