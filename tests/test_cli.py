@@ -285,3 +285,19 @@ def test_corrupt_checkpoint_record_exits_2(tmp_path: Path) -> None:
     (run / "models" / "progress.json").write_text("{not json")
     result = run_racekit("train", f"resume={run}", cwd=tmp_path)
     assert result.returncode == 2 and "progress.json" in result.stderr
+
+
+def test_batched_training_with_ppo_and_four_cars(tmp_path: Path) -> None:
+    """n_envs > 1 steps the batched backend through the SB3 VecEnv: PPO's rollouts fill from 4 cars at once."""
+    run = tmp_path / "run"
+    result = run_racekit(
+        "train", "algo=ppo", "n_envs=4", "algo.n_steps=32", "algo.batch_size=64", "budget.steps=256",
+        "log.progress_bar=false", f"hydra.run.dir={run}", cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr[-3000:]
+    progress = json.loads((run / "models" / "progress.json").read_text())
+    assert progress["total_steps"] == 256  # 2 stages x 128 steps = 2 x 32 steps x 4 cars
+    assert not (run / "models" / "stage_0_replay_buffer.pkl").exists()  # on-policy: no buffer to keep
+    with open(run / "logs" / "stage_0" / "progress.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert int(float(rows[-1]["time/total_timesteps"])) == 128

@@ -43,4 +43,5 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra:job.num}
   job:
+    name: train
     chdir: false
