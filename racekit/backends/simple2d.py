@@ -53,14 +53,25 @@ class Simple2DParams(Params):
 
     Args:
         dt: internal integration step, s (at most 10 ms).
-        blend_low: below this forward speed the kinematic model is used, m/s.
-        blend_high: above this forward speed the dynamic model is used, m/s.
+        blend_low: below this forward speed the kinematic model is used, m/s. Default (None): 1.5x the speed
+            below which an explicit step of ``dt`` would make the tyres' lateral slip dynamics unstable,
+            ``dt * B * C * mu * g / 2`` (their time constant is ``u / (B C mu g)``, whatever the car's size).
+        blend_high: above this forward speed the dynamic model is used, m/s; default (None): 3x that speed.
         barriers: optional walls at an offset from the road edges; damage is the impact energy absorbed, J.
     """
 
     dt: float = Field(0.01, gt=0.0, le=0.01)
-    blend_low: float = Field(1.5, ge=0.0)
-    blend_high: float = Field(4.0, gt=0.0)
+    blend_low: float | None = Field(None, ge=0.0)
+    blend_high: float | None = Field(None, gt=0.0)
+
+    def blend(self, vehicle: VehicleParams) -> tuple[float, float]:
+        """(blend_low, blend_high) for ``vehicle``, m/s."""
+        t = vehicle.tyres
+        critical = self.dt * t.stiffness_b * t.shape_c * t.mu * GRAVITY / 2.0
+        low = self.blend_low if self.blend_low is not None else 1.5 * critical
+        high = self.blend_high if self.blend_high is not None else 3.0 * critical
+        return low, max(high, low + 1e-3)
+
     barriers: Barriers = Field(default_factory=Barriers)
 
 
@@ -135,8 +146,8 @@ def pack_constants(vehicle: VehicleParams, params: Simple2DParams) -> np.ndarray
         "tau_t": vehicle.throttle_time_constant_s,
         "tau_b": vehicle.brake_time_constant_s,
         "vmax": vehicle.max_speed_mps if vehicle.max_speed_mps is not None else np.inf,
-        "blend_lo": params.blend_low,
-        "blend_hi": max(params.blend_high, params.blend_low + 1e-3),
+        "blend_lo": params.blend(vehicle)[0],
+        "blend_hi": params.blend(vehicle)[1],
     }
     return np.array([values[name] for name in _C_FIELDS], dtype=np.float64)
 
@@ -247,16 +258,26 @@ def _advance_car(
         cos_d = math.cos(delta)
         sin_d = math.sin(delta)
         # Dynamic single-track model.
-        dvx = (fx_r + fx_f * cos_d - fy_f * sin_d - resist) / m + v * r
-        dvy = (fy_r + fy_f * cos_d + fx_f * sin_d) / m - u * r
+        # Forces only: the body frame's rotation (the +v r, -u r terms) is applied exactly below, because its
+        # explicit-Euler form grows |velocity| by (r dt)^2 a step, energy from nowhere in a spin.
+        dvx = (fx_r + fx_f * cos_d - fy_f * sin_d - resist) / m
+        dvy = (fy_r + fy_f * cos_d + fx_f * sin_d) / m
         dr = (lf * (fy_f * cos_d + fx_f * sin_d) - lr * fy_r) / iz
-        # Kinematic bicycle for low speed (no tyre slip), blended in below blend_hi.
-        u_kin = u + (fx_r + fx_f * cos_d - resist) / m * dt
+        # Kinematic bicycle for low speed (no tyre slip), blended in below blend_hi. Its state is the speed
+        # magnitude and the slip angle beta at the centre of mass, so it redistributes the velocity between u and v
+        # without adding to it; the blend of two velocities then never exceeds the larger (no energy from nowhere).
         tan_d = sin_d / cos_d
+        speed_kin = math.sqrt(u * u + v * v) + (fx_r + fx_f * cos_d - resist) / m * dt
+        if speed_kin < 1e-6:  # stopped: no creeping from rounding residue
+            speed_kin = 0.0
+        beta = math.atan(lr * tan_d / wheelbase)
+        u_kin = speed_kin * math.cos(beta)
         w = min(max((u - blend_lo) / (blend_hi - blend_lo), 0.0), 1.0)
-        u_new = max(w * (u + dvx * dt) + (1.0 - w) * u_kin, 0.0)
-        v_new = w * (v + dvy * dt) + (1.0 - w) * (u_new * lr / wheelbase * tan_d)
-        r_new = w * (r + dr * dt) + (1.0 - w) * (u_new * tan_d / wheelbase)
+        turn = r * dt
+        cos_t, sin_t = math.cos(turn), math.sin(turn)
+        u_new = max(w * (u * cos_t + v * sin_t + dvx * dt) + (1.0 - w) * u_kin, 0.0)
+        v_new = w * (v * cos_t - u * sin_t + dvy * dt) + (1.0 - w) * speed_kin * math.sin(beta)
+        r_new = w * (r + dr * dt) + (1.0 - w) * (u_kin * tan_d / wheelbase)
         ax_prev = (u_new - u) / dt - v * r
         u, v, r = u_new, v_new, r_new
         # Pose, semi-implicit: the new velocities move the car.

@@ -3,4 +3,4 @@ stages:
   - {fraction: 0.5, steps: 15000}
   - {fraction: 1.0, steps: 15000}
 learning_starts: 100
-random_start: {enabled: true, lateral_m: 2.5, heading_deg: 20.0, speed_mps: 10.0}
+random_start: {enabled: true, lateral_m: 2.5, heading_deg: 20.0, speed_mps: 0.0}
