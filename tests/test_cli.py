@@ -301,3 +301,29 @@ def test_batched_training_with_ppo_and_four_cars(tmp_path: Path) -> None:
     with open(run / "logs" / "stage_0" / "progress.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert int(float(rows[-1]["time/total_timesteps"])) == 128
+
+
+@pytest.mark.slow
+def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    exe = Path(sys.executable).with_name("racekit")
+    args = [str(exe), "train", "budget.steps=1200", "algo.learning_starts=50", "checkpoint.every_steps=200",
+            "log.progress_bar=false", f"hydra.run.dir={run}"]  # fmt: skip
+    proc = subprocess.Popen(args, cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    progress_file = run / "models" / "progress.json"
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        if progress_file.exists() and json.loads(progress_file.read_text())["total_steps"] >= 200:
+            proc.send_signal(signal.SIGINT)
+            break
+        time.sleep(0.2)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out[-2000:]
+    assert "resume with: racekit train resume=" in out.lower()
+    interrupted = json.loads(progress_file.read_text())
+    assert interrupted["checkpoint"] and (run / "models" / interrupted["checkpoint"]).exists()
+    assert not interrupted["finished"]
+    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert json.loads(progress_file.read_text())["total_steps"] == 1200
