@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from racekit.errors import ConfigError
 
@@ -81,13 +81,27 @@ class RandomStart(Section):
         enabled: anywhere on the centre line (uniform); off: at the start line.
         lateral_m: uniform lateral offset up to this, m (clipped to keep the car on the road).
         heading_deg: uniform heading offset up to this, degrees.
-        speed_mps: initial forward speed, m/s.
+        speed_mps: initial forward speed, m/s: a number, or ``[low, high]`` for a uniform draw per episode.
     """
 
     enabled: bool = True
     lateral_m: float = Field(2.5, ge=0.0)
     heading_deg: float = Field(20.0, ge=0.0, le=90.0)
-    speed_mps: float = Field(0.0, ge=0.0)
+    speed_mps: float | tuple[float, float] = 0.0
+
+    @model_validator(mode="after")
+    def _speeds(self) -> RandomStart:
+        low, high = self.speed_range
+        if not 0.0 <= low <= high:
+            raise ValueError(f"speed_mps must be >= 0, or [low, high] with 0 <= low <= high (got {self.speed_mps})")
+        return self
+
+    @property
+    def speed_range(self) -> tuple[float, float]:
+        """(low, high) of the start speed, m/s."""
+        if isinstance(self.speed_mps, tuple):
+            return self.speed_mps
+        return (self.speed_mps, self.speed_mps)
 
 
 class Stage(Section):

@@ -179,7 +179,9 @@ class RaceCore:
             d0 = self.rng.uniform(-room_right, room_left)
             points = points + d0[:, None] * np.stack([-np.sin(heading), np.cos(heading)], axis=1)
             yaw = heading + np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
-        self.backend.place(idx, points[:, 0], points[:, 1], yaw, np.full(k, rs.speed_mps))
+        low, high = rs.speed_range
+        speed = self.rng.uniform(low, high, k) if (rs.enabled and high > low) else np.full(k, low)
+        self.backend.place(idx, points[:, 0], points[:, 1], yaw, speed)
         self.action_map.reset(idx)
         self.steps[idx] = 0
         self.elapsed[idx] = 0.0

@@ -158,12 +158,16 @@ class LidarParams(Scaled):
         fov_deg: field of view, degrees, centred on the heading (the thesis: 270 = -135..+135).
         range_m: maximum range, m; nothing hit reads as this.
         noise_std_m: standard deviation of Gaussian range noise, m.
+        scale_m: with ``normalize``, the distance that reads 1.0, m. Default (None): four road widths, so the
+            rays that matter (to the edges beside and ahead) read 0.1-1 whatever the track's scale; dividing by a
+            500 m range would squeeze them into 0.01.
     """
 
     rays: int = Field(31, ge=1, le=4096)
     fov_deg: float = Field(270.0, gt=0.0, le=360.0)
     range_m: float = Field(500.0, gt=0.0)
     noise_std_m: float = Field(0.0, ge=0.0)
+    scale_m: float | None = Field(None, gt=0.0)
 
 
 @OBSERVATIONS.register("lidar", LidarParams)
@@ -176,7 +180,8 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
         angles = np.linspace(-half, half, params.rays, endpoint=False)
     else:
         angles = np.linspace(-half, half, params.rays) if params.rays > 1 else np.zeros(1)
-    k = 1.0 / params.range_m if params.normalize else 1.0
+    width = float(np.mean(world.track.w_left + world.track.w_right))
+    k = 1.0 / (params.scale_m or 4.0 * width) if params.normalize else 1.0
 
     def fn(ctx: StepContext) -> np.ndarray:
         a = ctx.after
