@@ -54,6 +54,7 @@ class Progress:
         replay_buffer: its replay buffer file, if the algorithm has one.
         finished: training is done (evaluation may still be missing).
         resumed: how many times the run was resumed.
+        best: the best selection lap so far, ``{"completion", "lap_time_s", "step"}`` (``models/best.zip``).
     """
 
     completed_stages: list[int] = field(default_factory=list)
@@ -65,6 +66,7 @@ class Progress:
     replay_buffer: str | None = None
     finished: bool = False
     resumed: int = 0
+    best: dict[str, Any] | None = None
 
     @staticmethod
     def load(models: Path) -> Progress:

@@ -22,7 +22,7 @@ USAGE = """usage: racekit COMMAND [ARGS]
 
 commands:
   train [OVERRIDES...]             train an experiment (Hydra overrides, -m for a sweep)
-  evaluate RUN_DIR [OVERRIDES...]  evaluate a trained run (track=, vehicle=, backend=, episodes=N, model=stage_K)
+  evaluate RUN_DIR [OVERRIDES...]  evaluate a run (track=, vehicle=, backend=, episodes=N, model=stage_K|final|best)
   list [GROUP]                     every config option and registered component, with its source
   bench [track=NAME] [quick=true]  simulator and training throughput, beside references measured in the same run
 
@@ -136,7 +136,8 @@ def evaluate_command(args: list[str]) -> int:
     if not args or "=" in args[0]:
         raise ConfigError("racekit evaluate: give the run directory first: racekit evaluate RUN_DIR [OVERRIDES]")
     run_dir = Path(args[0])
-    model_name, extra = "final", []
+    # The model training evaluated: the lap-selected one where there is one.
+    model_name, extra = ("best" if (run_dir / "models" / "best.zip").exists() else "final"), []
     for arg in args[1:]:
         key, _, value = arg.partition("=")
         if key == "episodes":
@@ -152,9 +153,11 @@ def evaluate_command(args: list[str]) -> int:
         raise CheckpointError(f"{model_path}: no such model. Available: {', '.join(available) or 'none'}")
     entry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
     model = _load_model(entry, model_path, None, spec.device)
-    tag = "_".join(a.replace("/", "-") for a in args[1:]) or model_name
-    out = run_dir / "eval" if tag == "final" else run_dir / "eval" / tag
+    tag = "_".join(a.replace("/", "-") for a in args[1:])
+    out = run_dir / "eval" / tag if tag else run_dir / "eval"
     summary = evaluate_model(spec, model, out)
+    summary["model"] = model_name
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(format_summary(summary))
     print(f"summary: {out / 'summary.json'}")
     return 0

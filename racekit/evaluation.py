@@ -18,10 +18,26 @@ Policy = Callable[[np.ndarray], np.ndarray]
 TRAJECTORY_FIELDS = ["episode", "t", "x", "y", "s", "speed", "completion", "gear"]
 
 
-def run_episodes(spec: ExperimentSpec, policy: Policy, episodes: int, seed: int | None = None) -> list[dict[str, Any]]:
-    """Drive ``episodes`` full laps from the start line with ``policy``; one record per episode with its trajectory."""
+def lap_env(spec: ExperimentSpec, seed: int | None = None) -> RaceEnv:
+    """An env for evaluation laps: the whole track, from the start line, at rest."""
     env = RaceEnv(spec, seed=seed if seed is not None else spec.seed)
     env.set_stage(1.0, random_start=None)
+    return env
+
+
+def run_episodes(
+    spec: ExperimentSpec, policy: Policy, episodes: int, seed: int | None = None, env: RaceEnv | None = None
+) -> list[dict[str, Any]]:
+    """Drive ``episodes`` full laps from the start line with ``policy``; one record per episode with its trajectory.
+
+    Args:
+        spec: the experiment.
+        policy: observation -> action.
+        episodes: how many laps to try.
+        seed: base seed of the episodes (default ``spec.seed``).
+        env: an env from :func:`lap_env` to reuse (default: a new one).
+    """
+    env = env if env is not None else lap_env(spec, seed)
     records = []
     for episode in range(episodes):
         obs, info = env.reset(seed=(seed if seed is not None else spec.seed) + episode)
@@ -107,15 +123,25 @@ def _title(summary: dict[str, Any]) -> str:
     return f"{summary['vehicle']} on {summary['track']} ({summary['backend']}): {lap_text}"
 
 
-def evaluate_model(spec: ExperimentSpec, model: Any, out: Path, episodes: int | None = None) -> dict[str, Any]:
-    """Evaluate an SB3 model on whole laps and write the results to ``out``."""
-    deterministic = spec.eval.deterministic
+def model_policy(model: Any, deterministic: bool) -> Policy:
+    """An SB3 model as an observation -> action function."""
 
     def policy(obs: np.ndarray) -> np.ndarray:
         action, _ = model.predict(obs, deterministic=deterministic)
         return np.asarray(action)
 
-    records = run_episodes(spec, policy, episodes or spec.eval.episodes)
+    return policy
+
+
+def lap_score(record: dict[str, Any]) -> tuple[float, float]:
+    """Orders evaluation laps: more of the lap driven first, then the faster lap."""
+    lap = record["lap_time_s"]
+    return (record["completion"], -lap if lap is not None else -np.inf)
+
+
+def evaluate_model(spec: ExperimentSpec, model: Any, out: Path, episodes: int | None = None) -> dict[str, Any]:
+    """Evaluate an SB3 model on whole laps and write the results to ``out``."""
+    records = run_episodes(spec, model_policy(model, spec.eval.deterministic), episodes or spec.eval.episodes)
     return write_evaluation(spec, records, out)
 
 

@@ -94,6 +94,37 @@ class Checkpointer(BaseCallback):
         return True
 
 
+class BestLap(BaseCallback):
+    """Every ``every`` env steps, drives one evaluation lap and keeps the best model as ``best.zip``."""
+
+    def __init__(self, spec: ExperimentSpec, models: Path, progress: Progress, every: int) -> None:
+        super().__init__()
+        from racekit.evaluation import lap_env
+
+        self.spec, self.models, self.progress, self.every = spec, models, progress, every
+        self.env = lap_env(spec)
+
+    def _on_training_start(self) -> None:
+        self.last = self.num_timesteps
+
+    def _on_step(self) -> bool:
+        from racekit.evaluation import lap_score, model_policy, run_episodes
+
+        if self.num_timesteps - self.last < self.every:
+            return True
+        self.last = self.num_timesteps
+        policy = model_policy(self.model, self.spec.eval.deterministic)
+        record = run_episodes(self.spec, policy, 1, env=self.env)[0]
+        best = self.progress.best
+        if best is None or lap_score(record) > lap_score(best):
+            atomic_write(self.models / "best.zip", self.model.save, suffix=".zip")
+            self.progress.best = {
+                "completion": record["completion"], "lap_time_s": record["lap_time_s"], "step": self.num_timesteps
+            }  # fmt: skip
+            self.progress.save(self.models)
+        return True
+
+
 def _make_model(spec: ExperimentSpec, entry: AlgoEntry, env: Any, total_steps: int) -> BaseAlgorithm:
     n_actions = int(np.prod(env.action_space.shape or (1,)))
     kwargs = entry.kwargs(spec.algo.params, n_actions, total_steps)
@@ -177,16 +208,16 @@ def train(spec: ExperimentSpec, run_dir: Path) -> dict[str, Any]:
             suffix = f"_resumed{progress.resumed}" if progress.resumed else ""
             model.set_logger(configure(str(logs / f"stage_{i}{suffix}"), formats))
             model._last_obs = None  # type: ignore[assignment]  # start fresh episodes at the new stage's fraction
-            callbacks = CallbackList(
-                [
-                    EpisodeLog(logs / "episodes.csv", i, lambda: raw_env.core.fraction),
-                    Checkpointer(functools.partial(save_checkpoint, stage=i), spec.checkpoint.every_steps),
-                ]
-            )
+            callbacks: list[BaseCallback] = [
+                EpisodeLog(logs / "episodes.csv", i, lambda: raw_env.core.fraction),
+                Checkpointer(functools.partial(save_checkpoint, stage=i), spec.checkpoint.every_steps),
+            ]
+            if spec.eval.select_every_steps and stage.fraction >= 1.0:
+                callbacks.append(BestLap(spec, models, progress, spec.eval.select_every_steps))
             try:
                 model.learn(
                     total_timesteps=remaining,
-                    callback=callbacks,
+                    callback=CallbackList(callbacks),
                     reset_num_timesteps=False,
                     progress_bar=spec.log.progress_bar and sys.stderr.isatty(),
                 )
@@ -212,7 +243,14 @@ def train(spec: ExperimentSpec, run_dir: Path) -> dict[str, Any]:
     train_seconds = time.time() - started
 
     # -- evaluate ----------------------------------------------------------------------------------------------
-    summary = evaluate_model(spec, model, run_dir / "eval")
+    # The last model, unless lap selection kept a better one (then final.zip is still the last model).
+    chosen, model_eval = "final", model
+    if progress.best is not None and (models / "best.zip").exists():
+        chosen, model_eval = "best", _load_model(entry, models / "best.zip", None, spec.device)
+    summary = evaluate_model(spec, model_eval, run_dir / "eval")
+    summary["model"] = chosen
+    if progress.best is not None:
+        summary["selection"] = progress.best
     summary["train"] = {
         "steps": int(model.num_timesteps),
         "wall_time_s": round(train_seconds, 1),

@@ -145,15 +145,19 @@ class Curriculum(Section):
 
 
 class EvalSettings(Section):
-    """Evaluation at the end of training: laps of the whole track from the start line.
+    """Evaluation: laps of the whole track from the start line, at rest.
 
     Args:
-        episodes: episodes to run.
+        episodes: episodes to run at the end of training.
         deterministic: use the policy's mean action.
+        select_every_steps: during stages that train on the whole lap, drive one evaluation lap this often and keep
+            the model that drove the best one as ``models/best.zip`` (SB3's EvalCallback idea; the thesis likewise
+            picked its best stage). The final evaluation then uses it. None: evaluate the last model.
     """
 
     episodes: int = Field(1, ge=1)
     deterministic: bool = True
+    select_every_steps: int | None = Field(2000, ge=1)
 
 
 class CheckpointSettings(Section):

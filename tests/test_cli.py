@@ -327,3 +327,21 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
     result = run_racekit("train", f"resume={run}", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     assert json.loads(progress_file.read_text())["total_steps"] == 1200
+
+
+def test_lap_selection_keeps_the_best_model_and_evaluation_uses_it(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    result = run_racekit("train", *TINY, "eval.select_every_steps=50", f"hydra.run.dir={run}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    progress = json.loads((run / "models" / "progress.json").read_text())
+    best = progress["best"]
+    # Selection runs only in whole-lap stages: the second half of the 300-step budget.
+    assert best is not None and 150 < best["step"] <= 300 and 0.0 <= best["completion"] <= 1.0
+    assert (run / "models" / "best.zip").exists() and (run / "models" / "final.zip").exists()
+    summary = _summary(run)
+    assert summary["model"] == "best" and summary["selection"] == best
+    # The selection lap and the final evaluation are the same deterministic lap of the same model.
+    assert summary["completion"] == pytest.approx(best["completion"])
+    again = run_racekit("evaluate", str(run), "episodes=1", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert json.loads((run / "eval" / "episodes=1" / "summary.json").read_text())["model"] == "best"

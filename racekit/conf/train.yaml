@@ -27,6 +27,7 @@ env:
 eval:
   episodes: 1
   deterministic: true
+  select_every_steps: 2000  # keep the model that drives the best evaluation lap (whole-lap stages); null: off
 
 checkpoint:
   every_steps: 10000
