@@ -309,8 +309,11 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
     exe = Path(sys.executable).with_name("racekit")
     args = [str(exe), "train", "budget.steps=1200", "algo.learning_starts=50", "checkpoint.every_steps=200",
             "log.progress_bar=false", f"hydra.run.dir={run}"]  # fmt: skip
+    # A job started in the background by a non-interactive shell (as CI may start the suite) inherits SIGINT
+    # ignored; give the child the default disposition, as a terminal would.
     proc = subprocess.Popen(args, cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     progress_file = run / "models" / "progress.json"
     deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None:
