@@ -53,11 +53,11 @@ def plot_training(episodes_csv: Path, out: Path) -> None:
     fig, ax = plt.subplots(figsize=(9, 4))
     for s in np.unique(stage):
         m = stage == s
-        ax.plot(step[m], reward[m], ".", ms=3, alpha=0.5, label=f"stage {s}")
+        (points,) = ax.plot(step[m], reward[m], ".", ms=3, alpha=0.5, label=f"stage {s}")
         if m.sum() >= 5:
             k = max(1, m.sum() // 20)
             smooth = np.convolve(reward[m], np.ones(k) / k, mode="valid")
-            ax.plot(step[m][k - 1 :], smooth, lw=1.5)
+            ax.plot(step[m][k - 1 :], smooth, lw=1.5, color=points.get_color())
     ax.set_xlabel("training step")
     ax.set_ylabel("episode reward")
     ax.legend(fontsize=8, ncol=4)
