@@ -601,9 +601,7 @@ class Track:
             self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS, out, seg, on_road, missed,
         )  # fmt: skip
         proj = Projection(s=out[0], d=out[1], index=seg, heading=out[2])
-        if missed.any():
-            w_left, w_right = self.widths_at(proj.s[missed])
-            on_road[missed] = np.abs(proj.d[missed]) <= np.where(proj.d[missed] >= 0.0, w_left, w_right)
+        self._width_fallback(proj, on_road, missed)
         return proj, on_road, out[3], out[4], out[5], out[6]
 
     def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
@@ -616,11 +614,15 @@ class Track:
             proj.index.astype(np.int64, copy=False), proj.s, proj.d, self.s, self.seg_len, self.centre, self.seg_dir,
             self._edge_table, _EDGE_NEIGHBOURS, self.length, out, missed,
         )  # fmt: skip
-        if missed.any():
-            # No edge met nearby (only with odd geometry): fall back to the interpolated vertex widths.
-            w_left, w_right = self.widths_at(proj.s[missed])
-            out[missed] = np.abs(proj.d[missed]) <= np.where(proj.d[missed] >= 0.0, w_left, w_right)
+        self._width_fallback(proj, out, missed)
         return out
+
+    def _width_fallback(self, proj: Projection, on_road: np.ndarray, missed: np.ndarray) -> None:
+        """Where the compiled edge test met no nearby edge segment (only with odd geometry), judge ``on_road`` by
+        the interpolated vertex widths instead, in place."""
+        if missed.any():
+            w_left, w_right = self.widths_at(proj.s[missed])
+            on_road[missed] = np.abs(proj.d[missed]) <= np.where(proj.d[missed] >= 0.0, w_left, w_right)
 
     # ------------------------------------------------------------------ other
 
