@@ -17,6 +17,7 @@ from gymnasium import spaces
 from racekit.actions import ACTIONS, ActionMap
 from racekit.backends import BACKENDS, Backend
 from racekit.context import Snapshot, StepContext, World, snapshot
+from racekit.fused import FusedPlan
 from racekit.observations import OBSERVATIONS
 from racekit.rewards import REWARDS
 from racekit.spec import ExperimentSpec, RandomStart
@@ -60,9 +61,19 @@ class RaceCore:
         n: number of cars.
         seed: seed of the start randomisation and sensor noise.
         track: a prebuilt track (saves rebuilding it for several cores); default: built from ``spec``.
+        compiled: evaluate the observation, reward and terminations in one compiled call per step when every
+            component is a built-in one (:mod:`racekit.fused`; same arrays as the generic path, several times
+            faster); False: always call the components one by one.
     """
 
-    def __init__(self, spec: ExperimentSpec, n: int = 1, seed: int | None = None, track: Track | None = None) -> None:
+    def __init__(
+        self,
+        spec: ExperimentSpec,
+        n: int = 1,
+        seed: int | None = None,
+        track: Track | None = None,
+        compiled: bool = True,
+    ) -> None:
         self.spec = spec
         self.n = n
         self.track = track if track is not None else build_track(spec)
@@ -115,6 +126,10 @@ class RaceCore:
         )
         for arr in (self._none, self._no_reason, self._no_lap):
             arr.setflags(write=False)
+        #: The compiled observation / reward / termination step, None where a component has no compiled form (a
+        #: plugin's) or ``compiled=False``.
+        self.fused = FusedPlan.build(self.observers, self.rewards, self.terminations, n) if compiled else None
+        self._obs_dim = int(self._obs_low.shape[0])
 
     # -- stage -------------------------------------------------------------------------------------------------
 
@@ -145,7 +160,12 @@ class RaceCore:
         idx = np.arange(self.n) if index is None else np.asarray(index)
         if idx.size:
             self._place(idx)
-        if index is None or self._last_obs is None:
+        if self.fused is not None:
+            assert self.snap is not None
+            whole = index is None or self._last_obs is None
+            obs = np.empty((self.n, self._obs_dim), dtype=np.float32) if whole else self._last_obs.copy()
+            self.fused.observe(np.arange(self.n) if whole else idx, self.snap, self.backend.state, obs)
+        elif index is None or self._last_obs is None:
             obs = self._observe(self._context(np.zeros((self.n, *self.action_shape)), np.zeros(self.n)))
         else:
             # Only the new episodes need observing; the other cars' observations are the last step's.
@@ -255,37 +275,62 @@ class RaceCore:
             self.track, self.backend.state, hint=before.index, previous=before, window_m=self._window_m
         )
         self._update_grade(slice(None))
+        n = self.n
+        if self.fused is not None:
+            obs = np.empty((n, self._obs_dim), dtype=np.float32)
+            reward, code = np.empty(n), np.empty(n, dtype=np.int64)
+            ended = self.fused.step(
+                before, self.snap, self.backend.state, steer_rate, self.elapsed, self.target_distance, self.steps,
+                obs, reward, code,
+            )  # fmt: skip
+            self._last_obs = obs
+            return self._ended(code, before, obs, reward) if ended else self._running(obs, reward)
         ctx = self._context(np.asarray(actions), steer_rate, before=before)
 
         # Terminations in config order; the first that fires names the reason and adds its penalty. Most steps
         # nothing fires: then no per-kind arrays are built at all.
-        n = self.n
-        code: np.ndarray | None = None
+        code_or_none: np.ndarray | None = None
         for k, (name, term) in enumerate(self.terminations):
             fired = term.fn(ctx)
             if np.count_nonzero(fired):  # several times cheaper than .any() on small arrays
-                if code is None:
-                    code = np.full(n, -1, dtype=np.int64)
-                fired = fired & (code < 0)
-                code[fired] = k
+                if code_or_none is None:
+                    code_or_none = np.full(n, -1, dtype=np.int64)
+                fired = fired & (code_or_none < 0)
+                code_or_none[fired] = k
             ctx.terminated_by[name] = fired
-        if code is None:
-            failed = success = timed_out = self._none
-            ctx.failed, ctx.truncated, ctx.any_ended = failed, timed_out, False
+        if code_or_none is None:
+            ctx.failed, ctx.truncated, ctx.any_ended = self._none, self._none, False
             reward = np.zeros(n)
-            reason, lap_time = self._no_reason, self._no_lap
         else:
-            ended = code >= 0
-            kind = self._kinds[code]
-            failed, success, timed_out = ended & (kind == 0), ended & (kind == 1), ended & (kind == 2)
-            ctx.failed, ctx.truncated = failed, timed_out
-            ctx.any_ended = bool(np.count_nonzero(failed | timed_out))
-            reward = np.where(ended, self._penalties[code], 0.0)
-            reason = np.where(ended, self._names[code], "")
-            lap_time = self._no_lap
+            ended_mask = code_or_none >= 0
+            kind = self._kinds[code_or_none]
+            ctx.failed, ctx.truncated = ended_mask & (kind == 0), ended_mask & (kind == 2)
+            ctx.any_ended = bool(np.count_nonzero(ctx.failed | ctx.truncated))
+            reward = np.where(ended_mask, self._penalties[code_or_none], 0.0)
         for reward_term in self.rewards:
             reward += reward_term(ctx)
-        if success is not self._none and np.count_nonzero(success):
+        obs = self._last_obs = self._observe(ctx)
+        if code_or_none is None:
+            return self._running(obs, reward)
+        return self._ended(code_or_none, before, obs, reward)
+
+    def _completion(self) -> np.ndarray:
+        assert self.snap is not None
+        return self.snap.distance / self.track.length
+
+    def _running(self, obs: np.ndarray, reward: np.ndarray) -> StepResult:
+        """The result of a step where no episode ended (shared read-only flags)."""
+        return StepResult(obs, reward, self._none, self._none, self._no_reason, self._no_lap, self._completion())
+
+    def _ended(self, code: np.ndarray, before: Snapshot, obs: np.ndarray, reward: np.ndarray) -> StepResult:
+        """The result of a step where some episodes ended: ``code`` is the index of the termination that ended
+        each (-1: none)."""
+        assert self.snap is not None
+        ended = code >= 0
+        kind = self._kinds[code]
+        failed, success, timed_out = ended & (kind == 0), ended & (kind == 1), ended & (kind == 2)
+        lap_time = self._no_lap
+        if np.count_nonzero(success):
             lap_time = np.full(self.n, np.nan)
             # Interpolate within the step, so lap times are not quantised to the action period.
             gained = np.maximum(self.snap.distance - before.distance, 1e-9)
@@ -293,14 +338,12 @@ class RaceCore:
             lap_time[success] = (self.elapsed - over * self.dt)[success]
             if self.increment > 0.0 and self.total_steps > self.learning_starts:
                 self.fraction = min(self.fraction + self.increment, self.final_fraction)
-        completion = self.snap.distance / self.track.length
-        self._last_obs = self._observe(ctx)
         return StepResult(
-            obs=self._last_obs,
+            obs=obs,
             reward=reward,
-            terminated=self._none if code is None else failed | success,
-            truncated=self._none if code is None else timed_out & ~(failed | success),
-            reason=reason,
+            terminated=failed | success,
+            truncated=timed_out & ~(failed | success),
+            reason=np.where(ended, self._names[code], ""),
             lap_time=lap_time,
-            completion=completion,
+            completion=self._completion(),
         )

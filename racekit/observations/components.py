@@ -14,6 +14,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from racekit import fused as fz
 from racekit.context import StepContext, World
 from racekit.registry import Params, Registry
 from racekit.sensors.lidar import LidarGrid, cast_rays
@@ -25,15 +26,25 @@ class ObservationComponent:
     Args:
         low, high: ``(size,)`` bounds of the block.
         fn: context -> ``(N, size)`` values (``(N,)`` for a block of size 1).
+        fused: what ``fn`` computes, for the env's compiled step (:mod:`racekit.fused`): one
+            :class:`~racekit.fused.FusedColumn` per column, or a :class:`~racekit.fused.FusedLidar`. None (a plugin's
+            component): the env calls ``fn``.
 
     The env calls ``fn`` directly on its hot path: put a component's behaviour in ``fn``, not in a subclass's
     ``__call__``.
     """
 
-    def __init__(self, low: np.ndarray, high: np.ndarray, fn: Callable[[StepContext], np.ndarray]) -> None:
+    def __init__(
+        self,
+        low: np.ndarray,
+        high: np.ndarray,
+        fn: Callable[[StepContext], np.ndarray],
+        fused: tuple[fz.FusedColumn, ...] | fz.FusedLidar | None = None,
+    ) -> None:
         self.low = np.asarray(low, dtype=np.float32)
         self.high = np.asarray(high, dtype=np.float32)
         self.fn = fn
+        self.fused = fused
 
     @property
     def size(self) -> int:
@@ -54,22 +65,25 @@ class Scaled(Params):
     normalize: bool = True
 
 
-def _scalar(low: float, high: float, fn: Callable[[StepContext], np.ndarray]) -> ObservationComponent:
-    return ObservationComponent(np.array([low]), np.array([high]), fn)
+def _scalar(
+    low: float, high: float, fn: Callable[[StepContext], np.ndarray], source: int, scale: float
+) -> ObservationComponent:
+    """A one-column component whose ``fn`` is ``source * scale``."""
+    return ObservationComponent(np.array([low]), np.array([high]), fn, (fz.FusedColumn(source, 1.0, scale),))
 
 
 @OBSERVATIONS.register("heading_error", Scaled)
 def heading_error(params: Scaled, world: World) -> ObservationComponent:
     """Angle between the car's heading and the centre line, rad (thesis theta; left positive)."""
     k = 1.0 / math.pi if params.normalize else 1.0
-    return _scalar(-math.pi * k, math.pi * k, lambda ctx: ctx.after.heading_error * k)
+    return _scalar(-math.pi * k, math.pi * k, lambda ctx: ctx.after.heading_error * k, fz.HEADING_ERROR, k)
 
 
 @OBSERVATIONS.register("elevation_angle", Scaled)
 def elevation_angle(params: Scaled, world: World) -> ObservationComponent:
     """Pitch of the road under the car, rad (nose up positive; 0 on flat tracks)."""
     k = 1.0 / math.pi if params.normalize else 1.0
-    return _scalar(-math.pi * k, math.pi * k, lambda ctx: ctx.state.pitch * k)
+    return _scalar(-math.pi * k, math.pi * k, lambda ctx: ctx.state.pitch * k, fz.PITCH, k)
 
 
 class SpeedParams(Scaled):
@@ -94,7 +108,7 @@ def _speed_scale(params: SpeedParams, world: World) -> float:
 def speed(params: SpeedParams, world: World) -> ObservationComponent:
     """Magnitude of the car's velocity, m/s."""
     k = _speed_scale(params, world)
-    return _scalar(0.0, 4.0 if params.normalize else np.inf, lambda ctx: ctx.after.speed * k)
+    return _scalar(0.0, 4.0 if params.normalize else np.inf, lambda ctx: ctx.after.speed * k, fz.SPEED, k)
 
 
 @OBSERVATIONS.register("centreline_speed", SpeedParams)
@@ -102,7 +116,7 @@ def centreline_speed(params: SpeedParams, world: World) -> ObservationComponent:
     """Velocity along the centre-line tangent, m/s (thesis eq. 8; negative when driving the wrong way)."""
     k = _speed_scale(params, world)
     bound = 4.0 if params.normalize else np.inf
-    return _scalar(-bound, bound, lambda ctx: ctx.after.centreline_speed * k)
+    return _scalar(-bound, bound, lambda ctx: ctx.after.centreline_speed * k, fz.CENTRELINE_SPEED, k)
 
 
 Electric = Literal["rpm", "gear", "throttle", "brake", "steering", "wheel_speed"]
@@ -131,17 +145,26 @@ def electrics(params: ElectricsParams, world: World) -> ObservationComponent:
     v = world.vehicle
     n_gears = len(v.gearbox.ratios)
     v_scale = _speed_scale(SpeedParams(normalize=params.normalize), world)
+    max_steer = v.max_steer_rad
     table: dict[str, tuple[float, float, float, Callable[[StepContext], np.ndarray]]] = {
         # name: (low, high, scale, raw value)
         "rpm": (0.0, v.engine.redline_rpm, 1.0 / v.engine.redline_rpm, lambda c: c.state.rpm),
         "gear": (0.0, float(n_gears), 1.0 / n_gears, lambda c: c.state.gear),
         "throttle": (0.0, 1.0, 1.0, lambda c: c.state.throttle),
         "brake": (0.0, 1.0, 1.0, lambda c: c.state.brake),
-        "steering": (-1.0, 1.0, 1.0, lambda c: c.state.steer / v.max_steer_rad),
+        "steering": (-1.0, 1.0, 1.0, lambda c: c.state.steer / max_steer),
         "wheel_speed": (0.0, np.inf, v_scale, lambda c: c.state.wheel_speed),
     }
+    sources = {
+        "rpm": (fz.RPM, 1.0), "gear": (fz.GEAR, 1.0), "throttle": (fz.THROTTLE, 1.0), "brake": (fz.BRAKE, 1.0),
+        "steering": (fz.STEER, max_steer), "wheel_speed": (fz.WHEEL_SPEED, 1.0),
+    }  # fmt: skip
     chosen = [table[name] for name in params.fields]
     scales = np.array([c[2] if params.normalize else 1.0 for c in chosen])
+    fused = tuple(
+        fz.FusedColumn(sources[name][0], sources[name][1], float(scale))
+        for name, scale in zip(params.fields, scales, strict=True)
+    )
     low = np.array([c[0] for c in chosen]) * scales
     high = np.array([c[1] for c in chosen]) * scales
     if params.normalize:
@@ -155,7 +178,7 @@ def electrics(params: ElectricsParams, world: World) -> ObservationComponent:
         out *= scales
         return out
 
-    return ObservationComponent(low, high, fn)
+    return ObservationComponent(low, high, fn, fused)
 
 
 class LidarParams(Scaled):
@@ -181,7 +204,10 @@ class LidarParams(Scaled):
 @OBSERVATIONS.register("lidar", LidarParams)
 def lidar(params: LidarParams, world: World) -> ObservationComponent:
     """Distances to the track edges along evenly spread rays, m."""
-    grid = LidarGrid(world.track.edge_segments)
+    # One grid per env, whatever its number of LiDARs (the fused step casts against a single grid).
+    grid = world.shared.get("lidar_grid")
+    if grid is None:
+        grid = world.shared["lidar_grid"] = LidarGrid(world.track.edge_segments)
     half = math.radians(params.fov_deg) / 2.0
     # A full circle would cast its first and last ray in the same direction.
     if params.fov_deg >= 360.0:
@@ -198,4 +224,6 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
             dist = np.clip(dist + ctx.rng.normal(0.0, params.noise_std_m, dist.shape), 0.0, params.range_m)
         return dist * k
 
-    return ObservationComponent(np.zeros(params.rays), np.full(params.rays, params.range_m * k), fn)
+    # Noise is drawn from the env's numpy generator, which a compiled kernel cannot share: noisy LiDARs run fn.
+    fused = fz.FusedLidar(grid, angles, params.range_m, k) if params.noise_std_m == 0.0 else None
+    return ObservationComponent(np.zeros(params.rays), np.full(params.rays, params.range_m * k), fn, fused)

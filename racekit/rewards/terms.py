@@ -16,6 +16,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from racekit import fused as fz
 from racekit.context import StepContext, World
 from racekit.registry import Params, Registry
 
@@ -38,12 +39,17 @@ class RewardTerm:
     Args:
         params: the term's parameters (weight, when).
         fn: context -> ``(N,)`` unweighted reward.
+        fused: what ``fn`` computes, for the env's compiled step (:mod:`racekit.fused`); None (a plugin's term): the
+            env calls the term.
     """
 
-    def __init__(self, params: TermParams, fn: Callable[[StepContext], np.ndarray]) -> None:
+    def __init__(
+        self, params: TermParams, fn: Callable[[StepContext], np.ndarray], fused: fz.FusedTerm | None = None
+    ) -> None:
         self.weight = params.weight
         self.when = params.when
         self.fn = fn
+        self.fused = fused
 
     def __call__(self, ctx: StepContext) -> np.ndarray:
         """The weighted term, zero where ``when`` says it does not apply."""
@@ -82,7 +88,8 @@ def speed_reward(ctx: StepContext, alpha: float) -> np.ndarray:
 @REWARDS.register("speed_squared", SpeedSquaredParams)
 def speed_squared(params: SpeedSquaredParams, world: World) -> RewardTerm:
     """Thesis eq. 9: +alpha v_c^2 forwards, -alpha v_c^2 backwards (v_c: speed along the centre line)."""
-    return RewardTerm(params, lambda ctx: speed_reward(ctx, params.alpha))
+    fused = fz.FusedTerm(fz.SPEED_SQUARED, (params.alpha,))
+    return RewardTerm(params, lambda ctx: speed_reward(ctx, params.alpha), fused)
 
 
 class SteeringRateParams(TermParams):
@@ -109,7 +116,8 @@ def steering_rate(params: SteeringRateParams, world: World) -> RewardTerm:
         rate = np.abs(ctx.steer_rate) if params.absolute else ctx.steer_rate
         return -np.abs(speed_reward(ctx, params.alpha)) * params.beta * rate
 
-    return RewardTerm(params, fn)
+    args = (params.alpha, params.beta, 1.0 if params.absolute else 0.0)
+    return RewardTerm(params, fn, fz.FusedTerm(fz.STEERING_RATE, args))
 
 
 class CrashParams(TermParams):
@@ -133,7 +141,7 @@ def crash(params: CrashParams, world: World) -> RewardTerm:
         a = ctx.after
         return params.scale * (-np.abs(a.heading_error) / (math.pi / 2.0)) * params.gamma * a.speed**2
 
-    return RewardTerm(params, fn)
+    return RewardTerm(params, fn, fz.FusedTerm(fz.CRASH, (params.gamma, params.scale)))
 
 
 class ProgressParams(TermParams):
@@ -149,7 +157,8 @@ class ProgressParams(TermParams):
 @REWARDS.register("progress", ProgressParams)
 def progress(params: ProgressParams, world: World) -> RewardTerm:
     """Arc length gained along the centre line this step, times per_metre."""
-    return RewardTerm(params, lambda ctx: (ctx.after.distance - ctx.before.distance) * params.per_metre)
+    fused = fz.FusedTerm(fz.PROGRESS, (params.per_metre,))
+    return RewardTerm(params, lambda ctx: (ctx.after.distance - ctx.before.distance) * params.per_metre, fused)
 
 
 class ConstantParams(TermParams):
@@ -165,7 +174,8 @@ class ConstantParams(TermParams):
 @REWARDS.register("constant", ConstantParams)
 def constant(params: ConstantParams, world: World) -> RewardTerm:
     """A constant per step (e.g. a time penalty)."""
-    return RewardTerm(params, lambda ctx: np.full(ctx.after.x.shape[0], params.value))
+    fused = fz.FusedTerm(fz.CONSTANT, (params.value,))
+    return RewardTerm(params, lambda ctx: np.full(ctx.after.x.shape[0], params.value), fused)
 
 
 class CentreOffsetParams(TermParams):
@@ -181,4 +191,5 @@ class CentreOffsetParams(TermParams):
 @REWARDS.register("centre_offset", CentreOffsetParams)
 def centre_offset(params: CentreOffsetParams, world: World) -> RewardTerm:
     """-per_metre * |lateral offset from the centre line|."""
-    return RewardTerm(params, lambda ctx: -params.per_metre * np.abs(ctx.after.d))
+    fused = fz.FusedTerm(fz.CENTRE_OFFSET, (params.per_metre,))
+    return RewardTerm(params, lambda ctx: -params.per_metre * np.abs(ctx.after.d), fused)

@@ -14,6 +14,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from racekit import fused as fz
 from racekit.context import StepContext, World
 from racekit.registry import Params, Registry
 
@@ -27,15 +28,20 @@ class Termination:
         kind: failure, success or truncation.
         penalty: reward added on the step it fires.
         fn: context -> ``(N,)`` bool.
+        fused: what ``fn`` computes, for the env's compiled step (:mod:`racekit.fused`); None (a plugin's
+            termination): the env calls ``fn``.
 
     The env calls ``fn`` directly on its hot path: put a component's behaviour in ``fn``, not in a subclass's
     ``__call__``.
     """
 
-    def __init__(self, kind: Kind, penalty: float, fn: Callable[[StepContext], np.ndarray]) -> None:
+    def __init__(
+        self, kind: Kind, penalty: float, fn: Callable[[StepContext], np.ndarray], fused: fz.FusedTerm | None = None
+    ) -> None:
         self.kind = kind
         self.penalty = penalty
         self.fn = fn
+        self.fused = fused
 
     def __call__(self, ctx: StepContext) -> np.ndarray:
         """``(N,)`` bool: where this termination fires."""
@@ -55,7 +61,7 @@ class PenaltyParams(Params):
 @TERMINATIONS.register("off_road", PenaltyParams)
 def off_road(params: PenaltyParams, world: World) -> Termination:
     """Failure: the car's reference point left the road polygon (thesis eq. 13)."""
-    return Termination("failure", params.penalty, lambda ctx: ~ctx.after.on_road)
+    return Termination("failure", params.penalty, lambda ctx: ~ctx.after.on_road, fz.FusedTerm(fz.OFF_ROAD))
 
 
 class WrongWayParams(PenaltyParams):
@@ -68,7 +74,8 @@ class WrongWayParams(PenaltyParams):
 @TERMINATIONS.register("wrong_way", WrongWayParams)
 def wrong_way(params: WrongWayParams, world: World) -> Termination:
     """Failure: driving backwards along the centre line faster than speed_mps (thesis eq. 14)."""
-    return Termination("failure", params.penalty, lambda ctx: ctx.after.centreline_speed < params.speed_mps)
+    fused = fz.FusedTerm(fz.WRONG_WAY, (params.speed_mps,))
+    return Termination("failure", params.penalty, lambda ctx: ctx.after.centreline_speed < params.speed_mps, fused)
 
 
 class DamageParams(PenaltyParams):
@@ -81,7 +88,8 @@ class DamageParams(PenaltyParams):
 @TERMINATIONS.register("damage", DamageParams)
 def damage(params: DamageParams, world: World) -> Termination:
     """Failure: accumulated impact damage over max_damage (thesis eq. 12; needs barriers in the backend)."""
-    return Termination("failure", params.penalty, lambda ctx: ctx.after.damage > params.max_damage)
+    fused = fz.FusedTerm(fz.DAMAGE, (params.max_damage,))
+    return Termination("failure", params.penalty, lambda ctx: ctx.after.damage > params.max_damage, fused)
 
 
 class TimeoutParams(PenaltyParams):
@@ -105,7 +113,8 @@ def timeout(params: TimeoutParams, world: World) -> Termination:
         limit = params.base_s + params.per_lap_s * ctx.target_distance / length
         return ctx.elapsed >= limit - 1e-9
 
-    return Termination("truncation", params.penalty, fn)
+    fused = fz.FusedTerm(fz.TIMEOUT, (params.base_s, params.per_lap_s, length))
+    return Termination("truncation", params.penalty, fn, fused)
 
 
 class StalledParams(PenaltyParams):
@@ -138,7 +147,8 @@ def stalled(params: StalledParams, world: World) -> Termination:
             count[fresh] = slow[fresh]
         return count >= need
 
-    return Termination("failure", params.penalty, fn)
+    # The compiled step keeps the counter in the same dict (the env's plan puts its own row there).
+    return Termination("failure", params.penalty, fn, fz.FusedTerm(fz.STALLED, (params.speed_mps, need), state))
 
 
 class LapParams(Params):
@@ -151,4 +161,5 @@ class LapParams(Params):
 @TERMINATIONS.register("lap_fraction", LapParams)
 def lap_fraction(params: LapParams, world: World) -> Termination:
     """Success: the episode's lap fraction (the curriculum's) was driven."""
-    return Termination("success", params.penalty, lambda ctx: ctx.after.distance >= ctx.target_distance)
+    fused = fz.FusedTerm(fz.LAP_FRACTION)
+    return Termination("success", params.penalty, lambda ctx: ctx.after.distance >= ctx.target_distance, fused)
