@@ -97,12 +97,12 @@ def snapshot(
         window_m: half-width of the hinted projection's search, m of arc length (see :meth:`Track.project`).
     """
     if hint is not None and previous is not None:
-        proj, on_road, heading_error, centreline_speed, speed, distance = track.follow(
+        rows, index, on_road = track.follow_arrays(
             state.x, state.y, state.yaw, state.vx, state.vy, hint, previous.s, previous.distance, window_m
         )
         return Snapshot(
-            x=state.x.copy(), y=state.y.copy(), yaw=state.yaw.copy(), speed=speed, centreline_speed=centreline_speed,
-            s=proj.s, d=proj.d, index=proj.index, heading_error=heading_error, on_road=on_road, distance=distance,
+            x=state.x.copy(), y=state.y.copy(), yaw=state.yaw.copy(), speed=rows[5], centreline_speed=rows[4],
+            s=rows[0], d=rows[1], index=index, heading_error=rows[3], on_road=on_road, distance=rows[6],
             damage=state.damage.copy(),
         )  # fmt: skip
     if hint is None:
@@ -131,6 +131,29 @@ def snapshot(
         distance=distance,
         damage=state.damage.copy(),
     )
+
+
+def restart(snap: Snapshot, track: Track, state: CarState, idx: np.ndarray, hint: np.ndarray, window_m: float) -> None:
+    """Measure cars ``idx`` afresh in ``snap``, in place, at the start of new episodes (distance 0).
+
+    Args:
+        snap: the batch's snapshot.
+        track: the track.
+        state: the cars, already placed.
+        idx: ``(k,)`` the cars starting.
+        hint: ``(k,)`` their start segments (a local search, right on a figure-of-eight).
+        window_m: half-width of the hinted search, m.
+    """
+    x, y, yaw = state.x[idx], state.y[idx], state.yaw[idx]
+    zeros = np.zeros(x.shape[0])
+    # One compiled call, as a step measures the cars (the distance it returns is discarded: a start is at 0).
+    proj, on_road, heading_error, centreline_speed, speed, _ = track.follow(
+        x, y, yaw, state.vx[idx], state.vy[idx], hint, zeros, zeros, window_m
+    )
+    snap.x[idx], snap.y[idx], snap.yaw[idx], snap.speed[idx] = x, y, yaw, speed
+    snap.centreline_speed[idx], snap.heading_error[idx], snap.on_road[idx] = centreline_speed, heading_error, on_road
+    snap.s[idx], snap.d[idx], snap.index[idx] = proj.s, proj.d, proj.index
+    snap.distance[idx], snap.damage[idx] = 0.0, state.damage[idx]
 
 
 @dataclass

@@ -6,6 +6,7 @@ An action map owns the gymnasium action space of one car and turns a batch of ac
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from gymnasium import spaces
 from pydantic import Field
@@ -76,19 +77,49 @@ class ThrottleSteerRate(ActionMap):
         self.rate = params.steer_rate_per_step
         self.space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.steering = np.zeros(n)
+        self._max_steer = world.vehicle.max_steer_rad
 
     def reset(self, index: np.ndarray) -> None:
         self.steering[index] = 0.0
 
     def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
-        a = _unit(np.asarray(actions, dtype=np.float64).reshape(self.n, 2))
-        throttle, brake = _pedals(a[:, 0])
-        previous = self.steering
-        self.steering = _unit(previous + a[:, 1] * self.rate)
+        a = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
+        # One compiled call (rows: throttle, brake, steer, rate, steering); numpy's dozen small operations cost
+        # more than the rest of a one-car step's action handling.
+        out = np.empty((5, self.n))
+        _steer_rate_controls(a, self.steering, self.rate, self._max_steer, out)
+        self.steering = out[4]
+        return Controls(throttle=out[0], brake=out[1], steer=out[2], packed=out[:3]), out[3]
+
+
+@numba.njit(cache=True, inline="always")
+def _np_max(a: float, b: float) -> float:
+    """``np.maximum`` of two floats (NaN propagates from ``a``)."""
+    return a if (a >= b or a != a) else b
+
+
+@numba.njit(cache=True, inline="always")
+def _np_min(a: float, b: float) -> float:
+    """``np.minimum`` of two floats (NaN propagates from ``a``)."""
+    return a if (a <= b or a != a) else b
+
+
+@numba.njit(cache=True)
+def _steer_rate_controls(
+    a: np.ndarray, steering: np.ndarray, rate: float, max_steer: float, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """:meth:`ThrottleSteerRate.controls`, element by element in numpy's operations: ``out`` rows are throttle,
+    brake, road-wheel angle command, applied steering rate, the new steering value."""
+    for i in range(a.shape[0]):
+        pedal = _np_min(_np_max(a[i, 0], -1.0), 1.0)
+        out[0, i] = _np_max(pedal, 0.0)
+        out[1, i] = _np_max(-pedal, 0.0)
+        previous = steering[i]
+        value = _np_min(_np_max(previous + _np_min(_np_max(a[i, 1], -1.0), 1.0) * rate, -1.0), 1.0)
+        out[4, i] = value
         # The rate actually applied (saturated at full lock), as the thesis's s_dot / s_dot_max.
-        rate = (self.steering - previous) / self.rate
-        steer = self.steering * self.world.vehicle.max_steer_rad
-        return Controls(throttle=throttle, brake=brake, steer=steer), rate
+        out[3, i] = (value - previous) / rate
+        out[2, i] = value * max_steer
 
 
 @ACTIONS.register("throttle_steer_rate", SteerRateParams)

@@ -69,11 +69,14 @@ class Controls:
         throttle: 0-1 pedal command.
         brake: 0-1 pedal command.
         steer: road-wheel angle command, rad (the actuator limits rate and lags).
+        packed: optionally the same three as the rows of one ``(3, N)`` float64 array (``throttle``, ``brake`` and
+            ``steer`` are then its rows), which a backend can hand its kernel without copying.
     """
 
     throttle: np.ndarray
     brake: np.ndarray
     steer: np.ndarray
+    packed: np.ndarray | None = None
 
 
 class Backend(Protocol):

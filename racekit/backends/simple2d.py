@@ -416,6 +416,39 @@ def _advance_parallel(
         )
 
 
+@numba.njit(cache=True)
+def _place_cars(
+    st: np.ndarray,
+    gear: np.ndarray,
+    damage: np.ndarray,
+    index: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    yaw: np.ndarray,
+    speed: np.ndarray,
+    ratios: np.ndarray,
+    rpm_per_mps: float,
+    idle: float,
+    shift_down: float,
+) -> None:  # pragma: no cover - compiled
+    """:meth:`Simple2DBackend.place` for cars ``index`` (no walls): pose, forward speed, everything else at rest,
+    the highest gear that keeps the engine above its downshift speed (first gear when none does)."""
+    for r in range(index.shape[0]):
+        i = index[r]
+        st[0, i], st[1, i], st[2, i], st[3, i] = x[r], y[r], yaw[r], speed[r]
+        for row in (4, 5, 6, 7, 8, 12):  # vy, yaw rate, steering, throttle, brake, last acceleration (not pitch)
+            st[row, i] = 0.0
+        damage[i] = 0.0
+        g = 0
+        for j in range(ratios.shape[0]):
+            if speed[r] * rpm_per_mps * ratios[j] >= shift_down:
+                g += 1
+        g = max(g, 1)
+        gear[i] = g
+        st[9, i] = max(speed[r] * rpm_per_mps * ratios[g - 1], idle)
+        st[10, i] = speed[r]
+
+
 # Rows of the packed state array the kernel integrates (CarState fields are views of these rows).
 STATE_ROWS = ("x", "y", "yaw", "vx", "vy", "yaw_rate", "steer", "throttle", "brake", "rpm", "wheel_speed", "pitch")
 # Above this many cars the kernel runs on all cores; below, thread start-up costs more than it saves.
@@ -462,6 +495,20 @@ class Simple2DBackend:
 
     def place(self, index: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray) -> None:
         st = self.state
+        if (
+            not self._walls.shape[1]
+            and isinstance(index, np.ndarray)
+            and index.dtype == np.int64
+            and index.ndim == 1
+            and all(isinstance(v, np.ndarray) and v.shape == index.shape for v in (x, y, yaw, speed))
+        ):
+            # The env's resets: one compiled call instead of a dozen indexed assignments.
+            x, y, yaw, speed = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, yaw, speed))
+            _place_cars(
+                self._packed, st.gear, st.damage, index, x, y, yaw, speed, self._ratios, self._rpm_per_mps,
+                float(self.vehicle.engine.idle_rpm), float(self.vehicle.gearbox.shift_down_rpm),
+            )  # fmt: skip
+            return
         st.x[index], st.y[index], st.yaw[index] = x, y, yaw
         st.vx[index] = speed
         for name in ("vy", "yaw_rate", "steer", "throttle", "brake", "damage"):
@@ -484,8 +531,10 @@ class Simple2DBackend:
 
     def advance(self, controls: Controls, duration: float) -> None:
         n_sub = max(1, round(duration / self.params.dt))
-        cmd = np.empty((3, self.n))
-        cmd[0], cmd[1], cmd[2] = controls.throttle, controls.brake, controls.steer
+        cmd = controls.packed
+        if cmd is None or cmd.shape != (3, self.n) or cmd.dtype != np.float64 or not cmd.flags.c_contiguous:
+            cmd = np.empty((3, self.n))
+            cmd[0], cmd[1], cmd[2] = controls.throttle, controls.brake, controls.steer
         self._kernel(
             self._packed, self.state.gear, cmd, self._constants, self._ratios, self._curve_rpm, self._curve_frac,
             n_sub, duration / n_sub, self._walls, self._wall_seg, self.state.damage, self.params.barriers.restitution,

@@ -16,7 +16,7 @@ from gymnasium import spaces
 
 from racekit.actions import ACTIONS, ActionMap
 from racekit.backends import BACKENDS, Backend
-from racekit.context import Snapshot, StepContext, World, snapshot
+from racekit.context import Snapshot, StepContext, World, restart, snapshot
 from racekit.fused import FusedPlan
 from racekit.observations import OBSERVATIONS
 from racekit.rewards import REWARDS
@@ -206,26 +206,26 @@ class RaceCore:
         else:
             s0 = self.rng.uniform(0.0, track.length, k) if rs.enabled else np.zeros(k)
         points, heading, w_left, w_right, seg0 = track.frame_at(s0)
-        yaw = heading
+        x, y, yaw = points[:, 0], points[:, 1], heading
         if rs.enabled:
             margin = 0.5 * self.vehicle.width_m
             room_left = np.minimum(rs.lateral_m, np.maximum(w_left - margin, 0.0))
             room_right = np.minimum(rs.lateral_m, np.maximum(w_right - margin, 0.0))
             d0 = self.rng.uniform(-room_right, room_left)
-            points = points + d0[:, None] * np.stack([-np.sin(heading), np.cos(heading)], axis=1)
+            # Shifted along the left normal (-sin, cos) of the heading.
+            x, y = x - d0 * np.sin(heading), y + d0 * np.cos(heading)
             yaw = heading + np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
         low, high = rs.speed_range
         speed = self.rng.uniform(low, high, k) if (rs.enabled and high > low) else np.full(k, low)
-        self.backend.place(idx, points[:, 0], points[:, 1], yaw, speed)
+        self.backend.place(idx, x, y, yaw, speed)
         self.action_map.reset(idx)
         self.steps[idx] = 0
         self.elapsed[idx] = 0.0
         self.target_distance[idx] = self.fraction * track.length
-        # The start's own segment is the hint: a local search, not a global one (and right on a figure-of-eight).
-        fresh = snapshot(track, self.backend.state.take(idx), hint=seg0, window_m=self._window_m)
         if self.snap is None:
             self.snap = snapshot(track, self.backend.state, hint=None)
-        self.snap.put(idx, fresh)
+        # The start's own segment is the hint: a local search, not a global one (and right on a figure-of-eight).
+        restart(self.snap, track, self.backend.state, idx, seg0, self._window_m)
         self._update_grade(idx)
 
     def _update_grade(self, idx: np.ndarray | slice) -> None:

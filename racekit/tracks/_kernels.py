@@ -179,3 +179,45 @@ def follow(
         out[5, i] = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
         ds = (out[0, i] - prev_s[i] + 0.5 * length) % length - 0.5 * length
         out[6, i] = prev_distance[i] + ds
+
+
+@numba.njit(cache=True, parallel=True)
+def follow_parallel(
+    px: np.ndarray,
+    py: np.ndarray,
+    yaw: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    hint: np.ndarray,
+    prev_s: np.ndarray,
+    prev_distance: np.ndarray,
+    table: np.ndarray,
+    half: int,
+    inside: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    heading: np.ndarray,
+    length: float,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    edges: np.ndarray,
+    neighbours: int,
+    out: np.ndarray,
+    seg_out: np.ndarray,
+    on_out: np.ndarray,
+    missed: np.ndarray,
+    chunks: int,
+) -> None:  # pragma: no cover - compiled
+    """:func:`follow` with the cars split into ``chunks`` contiguous chunks, one per thread (same per-car
+    arithmetic)."""
+    n = px.shape[0]
+    size = (n + chunks - 1) // chunks
+    for c in numba.prange(chunks):
+        lo = c * size
+        hi = min(lo + size, n)
+        if lo < hi:
+            follow(
+                px[lo:hi], py[lo:hi], yaw[lo:hi], vx[lo:hi], vy[lo:hi], hint[lo:hi], prev_s[lo:hi],
+                prev_distance[lo:hi], table, half, inside, s_vertex, seg_len, heading, length, centre, seg_dir,
+                edges, neighbours, out[:, lo:hi], seg_out[lo:hi], on_out[lo:hi], missed[lo:hi],
+            )  # fmt: skip

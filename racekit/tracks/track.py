@@ -17,6 +17,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import shapely
 
@@ -31,6 +32,8 @@ _CUSP_TURN = np.deg2rad(150.0)
 _CUSP_MAX_FRACTION = 0.1  # "very short": shorter than this fraction of the median segment
 # The global search builds an (n, N) table; bigger batches are cut into pieces of about this many elements.
 _GLOBAL_CHUNK = 1 << 20
+# Cars per call from which Track.follow runs on all cores.
+_PARALLEL_FROM = 128
 # Neighbouring edge segments (each side of the projected segment) searched by `contains`.
 _EDGE_NEIGHBOURS = 2
 
@@ -588,21 +591,44 @@ class Track:
         Returns:
             (projection, on_road, heading_error, centreline_speed, speed, distance).
         """
+        out, seg, on_road = self.follow_arrays(x, y, yaw, vx, vy, hint, prev_s, prev_distance, window_m)
+        return Projection(s=out[0], d=out[1], index=seg, heading=out[2]), on_road, out[3], out[4], out[5], out[6]
+
+    def follow_arrays(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        vx: np.ndarray,
+        vy: np.ndarray,
+        hint: np.ndarray,
+        prev_s: np.ndarray,
+        prev_distance: np.ndarray,
+        window_m: float | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`follow` as raw arrays (the env's hot path, without building a :class:`Projection`).
+
+        Returns:
+            ``(7, n)`` rows s, d, heading, heading error, speed along the centre line, speed, distance; ``(n,)``
+            segment indices; ``(n,)`` on road.
+        """
         n = len(x)
         win = self._window(window_m)
         out = np.empty((7, n))
         seg, on_road, missed = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
         f64 = np.float64
-        _kernels.follow(
+        # Across the cores for big batches (thread start-up costs more than it saves below that).
+        parallel = n >= _PARALLEL_FROM
+        (_kernels.follow_parallel if parallel else _kernels.follow)(
             np.ascontiguousarray(x, dtype=f64), np.ascontiguousarray(y, dtype=f64),
             np.ascontiguousarray(yaw, dtype=f64), np.ascontiguousarray(vx, dtype=f64),
             np.ascontiguousarray(vy, dtype=f64), np.asarray(hint, dtype=np.int64), prev_s, prev_distance,
             self._table, win.half, win.inside, self.s, self.seg_len, self.heading, self.length, self.centre,
             self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS, out, seg, on_road, missed,
+            *((numba.get_num_threads(),) if parallel else ()),
         )  # fmt: skip
-        proj = Projection(s=out[0], d=out[1], index=seg, heading=out[2])
-        self._width_fallback(proj, on_road, missed)
-        return proj, on_road, out[3], out[4], out[5], out[6]
+        self._width_fallback(out[0], out[1], on_road, missed)
+        return out, seg, on_road
 
     def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
         """:meth:`contains` for coordinates given as two (n,) arrays and their projection (compiled)."""
@@ -614,15 +640,15 @@ class Track:
             proj.index.astype(np.int64, copy=False), proj.s, proj.d, self.s, self.seg_len, self.centre, self.seg_dir,
             self._edge_table, _EDGE_NEIGHBOURS, self.length, out, missed,
         )  # fmt: skip
-        self._width_fallback(proj, out, missed)
+        self._width_fallback(proj.s, proj.d, out, missed)
         return out
 
-    def _width_fallback(self, proj: Projection, on_road: np.ndarray, missed: np.ndarray) -> None:
+    def _width_fallback(self, s: np.ndarray, d: np.ndarray, on_road: np.ndarray, missed: np.ndarray) -> None:
         """Where the compiled edge test met no nearby edge segment (only with odd geometry), judge ``on_road`` by
-        the interpolated vertex widths instead, in place."""
-        if missed.any():
-            w_left, w_right = self.widths_at(proj.s[missed])
-            on_road[missed] = np.abs(proj.d[missed]) <= np.where(proj.d[missed] >= 0.0, w_left, w_right)
+        the interpolated vertex widths at arc positions ``s`` and offsets ``d`` instead, in place."""
+        if np.count_nonzero(missed):  # several times cheaper than .any() on small arrays
+            w_left, w_right = self.widths_at(s[missed])
+            on_road[missed] = np.abs(d[missed]) <= np.where(d[missed] >= 0.0, w_left, w_right)
 
     # ------------------------------------------------------------------ other
 
