@@ -132,10 +132,10 @@ class FusedPlan:
         self.tm_par = np.zeros((k, 3))
         # One counter row per termination (used by `stalled` only), shared with the component's fn.
         self.counts = np.zeros((k, n), dtype=np.int64)
-        for j, t in enumerate(terminations):
-            self.tm_par[j, : len(t[3])] = t[3]
-            if t[4] is not None:
-                t[4]["count"] = self.counts[j]
+        for j, row in enumerate(terminations):
+            self.tm_par[j, : len(row[3])] = row[3]
+            if row[4] is not None:
+                row[4]["count"] = self.counts[j]
         if lidar is None:
             grid = LidarGrid(np.array([[0.0, 0.0, 1.0, 0.0]]))
             self._angles, self.range_m, self.lidar_k = np.zeros(0), 0.0, 1.0

@@ -162,9 +162,11 @@ class RaceCore:
             self._place(idx)
         if self.fused is not None:
             assert self.snap is not None
-            whole = index is None or self._last_obs is None
-            obs = np.empty((self.n, self._obs_dim), dtype=np.float32) if whole else self._last_obs.copy()
-            self.fused.observe(np.arange(self.n) if whole else idx, self.snap, self.backend.state, obs)
+            if index is None or self._last_obs is None:
+                obs, rows = np.empty((self.n, self._obs_dim), dtype=np.float32), np.arange(self.n)
+            else:
+                obs, rows = self._last_obs.copy(), idx  # the other cars' observations are the last step's
+            self.fused.observe(rows, self.snap, self.backend.state, obs)
         elif index is None or self._last_obs is None:
             obs = self._observe(self._context(np.zeros((self.n, *self.action_shape)), np.zeros(self.n)))
         else:
