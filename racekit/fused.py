@@ -90,7 +90,7 @@ class FusedPlan:
 
     Args:
         columns: per observation column, a FusedColumn or (FusedLidar, ray index).
-        low, high: ``(D,)`` float32 observation bounds.
+        low, high: ``(D,)`` observation bounds.
         rewards: (op, when, weight, args) per reward term.
         terminations: (op, kind, penalty, args, state) per termination.
         lidar: the spec's one LiDAR, or None.
@@ -107,53 +107,47 @@ class FusedPlan:
         lidar: FusedLidar | None,
         n: int,
     ) -> None:
-        d = len(columns)
-        self.obs_src = np.empty(d, dtype=np.int64)
-        self.obs_par = np.zeros((d, 2))
+        d, n_rewards, k = len(columns), len(rewards), len(terminations)
+        # Op codes, one row per table: observation column sources, reward ops, reward `when`s, termination ops,
+        # termination kinds. Few arrays, not one per table: each array argument costs the call ~0.1 us to unbox.
+        self.ops = np.full((5, max(d, n_rewards, k, 1)), -1, dtype=np.int64)
+        # Float parameters: a row per observation column (divisor, scale; a LiDAR column: its ray), then per reward
+        # term (weight, its args), then per termination (its args, penalty in the last column).
+        self.params = np.zeros((d + n_rewards + k, 4))
         for c, col in enumerate(columns):
             if isinstance(col, FusedColumn):
-                self.obs_src[c] = col.source
-                self.obs_par[c] = col.divisor, col.scale
+                self.ops[0, c] = col.source
+                self.params[c, :2] = col.divisor, col.scale
             else:
-                self.obs_src[c] = _LIDAR
-                self.obs_par[c] = col[1], 0.0  # ray index
-        self.low = np.ascontiguousarray(low, dtype=np.float32)
-        self.high = np.ascontiguousarray(high, dtype=np.float32)
-        self.rw_op = np.array([r[0] for r in rewards], dtype=np.int64)
-        self.rw_when = np.array([r[1] for r in rewards], dtype=np.int64)
-        self.rw_par = np.zeros((len(rewards), 4))
-        for t, r in enumerate(rewards):
-            self.rw_par[t, 0] = r[2]
-            self.rw_par[t, 1 : 1 + len(r[3])] = r[3]
-        k = len(terminations)
-        self.tm_op = np.array([t[0] for t in terminations], dtype=np.int64)
-        self.tm_kind = np.array([t[1] for t in terminations], dtype=np.int64)
-        self.tm_penalty = np.array([t[2] for t in terminations], dtype=np.float64)
-        self.tm_par = np.zeros((k, 3))
+                self.ops[0, c] = _LIDAR
+                self.params[c, 0] = col[1]
+        for t, (op, when, weight, args) in enumerate(rewards):
+            self.ops[1, t], self.ops[2, t] = op, when
+            self.params[d + t, 0] = weight
+            self.params[d + t, 1 : 1 + len(args)] = args
         # One counter row per termination (used by `stalled` only), shared with the component's fn.
         self.counts = np.zeros((k, n), dtype=np.int64)
-        for j, row in enumerate(terminations):
-            self.tm_par[j, : len(row[3])] = row[3]
-            if row[4] is not None:
-                row[4]["count"] = self.counts[j]
+        for j, (op, kind, penalty, args, state) in enumerate(terminations):
+            self.ops[3, j], self.ops[4, j] = op, kind
+            self.params[d + n_rewards + j, : len(args)] = args
+            self.params[d + n_rewards + j, 3] = penalty
+            if state is not None:
+                state["count"] = self.counts[j]
+        self.bounds = np.ascontiguousarray(np.stack([low, high]), dtype=np.float32)
         if lidar is None:
             grid = LidarGrid(np.array([[0.0, 0.0, 1.0, 0.0]]))
-            self._angles, self.range_m, self.lidar_k = np.zeros(0), 0.0, 1.0
+            angles, range_m, scale = np.zeros(0), 0.0, 1.0
         else:
-            grid = lidar.grid
-            self._angles, self.range_m, self.lidar_k = lidar.angles, float(lidar.range_m), float(lidar.scale)
+            grid, angles, range_m, scale = lidar.grid, lidar.angles, float(lidar.range_m), float(lidar.scale)
         self.grid = grid
-        self.cos_a, self.sin_a = np.cos(self._angles), np.sin(self._angles)
-        self.scratch = np.empty((n, self._angles.shape[0]), dtype=np.float32)
-        self.parallel = n * max(self._angles.shape[0], 1) >= PARALLEL_FROM_RAYS
+        self.scratch = np.empty((n, angles.shape[0]), dtype=np.float32)
+        self.parallel = n * max(angles.shape[0], 1) >= PARALLEL_FROM_RAYS
         self._geometry = (
-            grid.segments, grid.cell_start, grid.cell_items, float(grid.origin[0]), float(grid.origin[1]),
-            grid.cell_size, grid.nx, grid.ny, self.cos_a, self.sin_a, self.range_m, np.float32(self.lidar_k),
+            grid.segments, grid.cell_start, grid.cell_items,
+            np.array([grid.origin[0], grid.origin[1], grid.cell_size, range_m]), grid.nx, grid.ny,
+            np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)])), np.float32(scale),
         )  # fmt: skip
-        self._tables = (
-            self.obs_src, self.obs_par, self.low, self.high, self.rw_op, self.rw_when, self.rw_par,
-            self.tm_op, self.tm_kind, self.tm_par, self.tm_penalty, self.counts,
-        )  # fmt: skip
+        self._tables = (self.ops, self.params, self.bounds, self.counts, d, n_rewards, k)
 
     @classmethod
     def build(cls, observers: list[Any], rewards: list[Any], terminations: list[Any], n: int) -> FusedPlan | None:
@@ -259,14 +253,14 @@ def _observe_car(
         obs: ``(N, D)`` float32 output.
     """
     pitch, rpm, gear, throttle, brake, steer, wheel = electrics
-    seg, start, items, gx0, gy0, cell, nx, ny, cos_a, sin_a, max_range, lidar_k = geometry
-    obs_src, obs_par, low, high = tables[0], tables[1], tables[2], tables[3]
-    if cos_a.shape[0] > 0:
-        _cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, x, y, yaw, cos_a, sin_a, max_range, scratch)
-    for c in range(obs_src.shape[0]):
-        src = obs_src[c]
+    seg, start, items, g, nx, ny, dirs, lidar_k = geometry
+    ops, params, bounds = tables[0], tables[1], tables[2]
+    if dirs.shape[1] > 0:
+        _cast_car(i, seg, start, items, g[0], g[1], g[2], nx, ny, x, y, yaw, dirs[0], dirs[1], g[3], scratch)
+    for c in range(tables[4]):
+        src = ops[0, c]
         if src == 10:
-            value = scratch[i, int(obs_par[c, 0])] * lidar_k  # float32 x float32, as the component's numpy
+            value = scratch[i, int(params[c, 0])] * lidar_k  # float32 x float32, as the component's numpy
         else:
             if src == 0:
                 raw = he[i]
@@ -288,12 +282,12 @@ def _observe_car(
                 raw = steer[i]
             else:
                 raw = wheel[i]
-            value = np.float32((raw / obs_par[c, 0]) * obs_par[c, 1])
+            value = np.float32((raw / params[c, 0]) * params[c, 1])
         # np.maximum then np.minimum, NaN kept (both comparisons are false for NaN).
-        if value < low[c]:
-            value = low[c]
-        if value > high[c]:
-            value = high[c]
+        if value < bounds[0, c]:
+            value = bounds[0, c]
+        if value > bounds[1, c]:
+            value = bounds[1, c]
         obs[i, c] = value
 
 
@@ -317,54 +311,58 @@ def _judge_car(i: int, cars: tuple[np.ndarray, ...], tables: tuple[np.ndarray, .
     """Terminations (all evaluated, in config order; the first that fires counts) and the reward of car ``i``."""
     he, spd, cls, dist, dist_before, d, on_road, damage = cars[:8]
     steer_rate, elapsed, target, steps = cars[11], cars[12], cars[13], cars[14]
-    rw_op, rw_when, rw_par = tables[4], tables[5], tables[6]
-    tm_op, tm_kind, tm_par, tm_penalty, counts = tables[7], tables[8], tables[9], tables[10], tables[11]
+    ops, params, counts = tables[0], tables[1], tables[3]
+    r0 = tables[4]  # the reward terms' parameter rows start here, the terminations' at r0 + n_rewards
+    n_rewards = tables[5]
+    t0 = r0 + n_rewards
     first = -1
-    for k in range(tm_op.shape[0]):
-        op = tm_op[k]
+    for k in range(tables[6]):
+        op = ops[3, k]
+        p = t0 + k
         if op == 0:  # off_road
             fired = not on_road[i]
         elif op == 1:  # wrong_way
-            fired = cls[i] < tm_par[k, 0]
+            fired = cls[i] < params[p, 0]
         elif op == 2:  # damage
-            fired = damage[i] > tm_par[k, 0]
+            fired = damage[i] > params[p, 0]
         elif op == 3:  # timeout: base_s + per_lap_s * target / length
-            limit = tm_par[k, 0] + tm_par[k, 1] * target[i] / tm_par[k, 2]
+            limit = params[p, 0] + params[p, 1] * target[i] / params[p, 2]
             fired = elapsed[i] >= limit - 1e-9
         elif op == 4:  # stalled: consecutive slow steps, counted afresh in a new episode
-            slow = 1 if cls[i] < tm_par[k, 0] else 0
+            slow = 1 if cls[i] < params[p, 0] else 0
             count = (counts[k, i] + 1) * slow
             if steps[i] <= 1:
                 count = slow
             counts[k, i] = count
-            fired = count >= tm_par[k, 1]
+            fired = count >= params[p, 1]
         else:  # lap_fraction
             fired = dist[i] >= target[i]
         if fired and first < 0:
             first = k
     code[i] = first
-    kind = tm_kind[first] if first >= 0 else -1
+    kind = ops[4, first] if first >= 0 else -1
     failed = kind == 0
     stopped = failed or kind == 2  # failure or timeout: the episode did not run on
-    total = tm_penalty[first] if first >= 0 else 0.0
-    for t in range(rw_op.shape[0]):
-        when = rw_when[t]
-        op = rw_op[t]
+    total = params[t0 + first, 3] if first >= 0 else 0.0
+    for t in range(n_rewards):
+        when = ops[2, t]
+        op = ops[1, t]
+        p = r0 + t
         if op == 0:  # speed_squared
-            value = _signed_square(rw_par[t, 1], cls[i])
+            value = _signed_square(params[p, 1], cls[i])
         elif op == 1:  # steering_rate
-            rate = abs(steer_rate[i]) if rw_par[t, 3] != 0.0 else steer_rate[i]
-            value = -abs(_signed_square(rw_par[t, 1], cls[i])) * rw_par[t, 2] * rate
+            rate = abs(steer_rate[i]) if params[p, 3] != 0.0 else steer_rate[i]
+            value = -abs(_signed_square(params[p, 1], cls[i])) * params[p, 2] * rate
         elif op == 2:  # crash: scale * (-|theta| / (pi / 2)) * gamma * v^2
-            value = rw_par[t, 2] * (-abs(he[i]) / (math.pi / 2.0)) * rw_par[t, 1] * (spd[i] * spd[i])
+            value = params[p, 2] * (-abs(he[i]) / (math.pi / 2.0)) * params[p, 1] * (spd[i] * spd[i])
         elif op == 3:  # progress
-            value = (dist[i] - dist_before[i]) * rw_par[t, 1]
+            value = (dist[i] - dist_before[i]) * params[p, 1]
         elif op == 4:  # constant
-            value = rw_par[t, 1]
+            value = params[p, 1]
         else:  # centre_offset
-            value = -rw_par[t, 1] * abs(d[i])
-        if rw_par[t, 0] != 1.0:
-            value = value * rw_par[t, 0]
+            value = -params[p, 1] * abs(d[i])
+        if params[p, 0] != 1.0:
+            value = value * params[p, 0]
         on = (not stopped) if when == 0 else (failed if when == 1 else True)
         total += value if on else 0.0
     reward[i] = total

@@ -276,7 +276,8 @@ class RaceCore:
         self.snap = snapshot(
             self.track, self.backend.state, hint=before.index, previous=before, window_m=self._window_m
         )
-        self._update_grade(slice(None))
+        if self.track.has_elevation:
+            self._update_grade(slice(None))
         n = self.n
         if self.fused is not None:
             obs = np.empty((n, self._obs_dim), dtype=np.float32)

@@ -123,8 +123,9 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
         info = self._info()
         if result.reason[0]:
             info["termination"] = result.reason[0]
-        if not np.isnan(result.lap_time[0]):
-            info["lap_time"] = float(result.lap_time[0])
+        lap_time = float(result.lap_time[0])
+        if lap_time == lap_time:  # not NaN (np.isnan costs more than the rest of this method)
+            info["lap_time"] = lap_time
         return result.obs[0], float(result.reward[0]), bool(result.terminated[0]), bool(result.truncated[0]), info
 
     def _info(self) -> dict[str, Any]:

@@ -221,3 +221,44 @@ def follow_parallel(
                 prev_distance[lo:hi], table, half, inside, s_vertex, seg_len, heading, length, centre, seg_dir,
                 edges, neighbours, out[:, lo:hi], seg_out[lo:hi], on_out[lo:hi], missed[lo:hi],
             )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def frame(
+    s_in: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    heading: np.ndarray,
+    w_left: np.ndarray,
+    w_right: np.ndarray,
+    length: float,
+    points: np.ndarray,
+    heading_out: np.ndarray,
+    left_out: np.ndarray,
+    right_out: np.ndarray,
+    seg_out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:meth:`Track.frame_at` in one loop: the segment holding each arc length (modulo the length; the last vertex
+    at or before it, as ``searchsorted(side="right") - 1``), the point on it, its heading and the interpolated
+    widths."""
+    n_seg = centre.shape[0]
+    for i in range(s_in.shape[0]):
+        s = s_in[i] % length
+        lo, hi = 0, s_vertex.shape[0]  # first vertex with s_vertex > s
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if s_vertex[mid] <= s:
+                lo = mid + 1
+            else:
+                hi = mid
+        j = min(max(lo - 1, 0), n_seg - 1)
+        t = (s - s_vertex[j]) / seg_len[j]
+        k = (j + 1) % n_seg
+        points[i, 0] = centre[j, 0] + t * (seg_dir[j, 0] * seg_len[j])
+        points[i, 1] = centre[j, 1] + t * (seg_dir[j, 1] * seg_len[j])
+        heading_out[i] = heading[j]
+        left_out[i] = w_left[j] + t * (w_left[k] - w_left[j])
+        right_out[i] = w_right[j] + t * (w_right[k] - w_right[j])
+        seg_out[i] = j

@@ -510,12 +510,16 @@ class Track:
             (points (n, 2), headings (n,), w_left (n,), w_right (n,), segment indices (n,)), as :meth:`point_at`,
             :meth:`heading_at` and :meth:`widths_at` give them.
         """
-        seg, t = self._locate(s)
-        nxt = (seg + 1) % len(self.centre)
-        points = self.centre[seg] + t[:, None] * (self.seg_dir[seg] * self.seg_len[seg][:, None])
-        w_left = self.w_left[seg] + t * (self.w_left[nxt] - self.w_left[seg])
-        w_right = self.w_right[seg] + t * (self.w_right[nxt] - self.w_right[seg])
-        return points, self.heading[seg], w_left, w_right, seg
+        arc = np.ascontiguousarray(s, dtype=np.float64).reshape(-1)
+        n = arc.shape[0]
+        points, heading, w_left, w_right = np.empty((n, 2)), np.empty(n), np.empty(n), np.empty(n)
+        seg = np.empty(n, dtype=np.intp)
+        # Compiled: the env calls this for every reset, where a dozen numpy calls cost more than the arithmetic.
+        _kernels.frame(
+            arc, self.s, self.seg_len, self.centre, self.seg_dir, self.heading, self.w_left, self.w_right,
+            self.length, points, heading, w_left, w_right, seg,
+        )  # fmt: skip
+        return points, heading, w_left, w_right, seg
 
     def point_at(self, s: np.ndarray) -> np.ndarray:
         """(n, 2) centre-line points at arc lengths ``s`` (n,), metres, taken modulo the length."""
