@@ -28,7 +28,8 @@ class World:
         shared: scratch space of the components built for one env (its observers, action space, reward terms and
             terminations all get the same World). A plugin keeps state there that several of its components read,
             e.g. per-car quantities computed once per step for a reward term and two terminations. The env also
-            records its current stage under ``"stage"`` (see :meth:`~racekit.envs.core.RaceCore.set_stage`).
+            records its current stage under ``"stage"`` (see :meth:`~racekit.envs.core.RaceCore.set_stage`), and
+            the LiDAR components share the track's bucketed edges under ``"lidar_grid"``.
     """
 
     track: Track
