@@ -329,9 +329,9 @@ class RaceCore:
         """The result of a step where some episodes ended: ``code`` is the index of the termination that ended
         each (-1: none)."""
         assert self.snap is not None
-        ended = code >= 0
+        # The kind of the termination that ended each episode (-1: running): the kinds exclude one another.
         kind = self._kinds[code]
-        failed, success, timed_out = ended & (kind == 0), ended & (kind == 1), ended & (kind == 2)
+        success = kind == 1
         lap_time = self._no_lap
         if np.count_nonzero(success):
             lap_time = np.full(self.n, np.nan)
@@ -341,12 +341,15 @@ class RaceCore:
             lap_time[success] = (self.elapsed - over * self.dt)[success]
             if self.increment > 0.0 and self.total_steps > self.learning_starts:
                 self.fraction = min(self.fraction + self.increment, self.final_fraction)
+        ended = np.flatnonzero(code >= 0)
+        reason = self._no_reason.copy()  # object arrays are slow to build with np.where: fill only the ended
+        reason[ended] = self._names[code[ended]]
         return StepResult(
             obs=obs,
             reward=reward,
-            terminated=failed | success,
-            truncated=timed_out & ~(failed | success),
-            reason=np.where(ended, self._names[code], ""),
+            terminated=(kind == 0) | success,
+            truncated=kind == 2,
+            reason=reason,
             lap_time=lap_time,
             completion=self._completion(),
         )
