@@ -145,16 +145,17 @@ def restart(snap: Snapshot, track: Track, state: CarState, idx: np.ndarray, hint
         hint: ``(k,)`` their start segments (a local search, right on a figure-of-eight).
         window_m: half-width of the hinted search, m.
     """
-    x, y, yaw = state.x[idx], state.y[idx], state.yaw[idx]
-    zeros = np.zeros(x.shape[0])
-    # One compiled call, as a step measures the cars (the distance it returns is discarded: a start is at 0).
-    proj, on_road, heading_error, centreline_speed, speed, _ = track.follow(
-        x, y, yaw, state.vx[idx], state.vy[idx], hint, zeros, zeros, window_m
-    )
-    snap.x[idx], snap.y[idx], snap.yaw[idx], snap.speed[idx] = x, y, yaw, speed
-    snap.centreline_speed[idx], snap.heading_error[idx], snap.on_road[idx] = centreline_speed, heading_error, on_road
-    snap.s[idx], snap.d[idx], snap.index[idx] = proj.s, proj.d, proj.index
-    snap.distance[idx], snap.damage[idx] = 0.0, state.damage[idx]
+    # One compiled call, as a step measures the cars, reading and writing the whole batch's arrays at idx.
+    track.follow_rows(
+        idx,
+        (state.x, state.y, state.yaw, state.vx, state.vy, state.damage),
+        hint,
+        window_m,
+        (
+            snap.x, snap.y, snap.yaw, snap.speed, snap.centreline_speed, snap.s, snap.d, snap.heading_error,
+            snap.distance, snap.damage, snap.index, snap.on_road,
+        ),
+    )  # fmt: skip
 
 
 @dataclass

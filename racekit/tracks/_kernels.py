@@ -262,3 +262,63 @@ def frame(
         left_out[i] = w_left[j] + t * (w_left[k] - w_left[j])
         right_out[i] = w_right[j] + t * (w_right[k] - w_right[j])
         seg_out[i] = j
+
+
+@numba.njit(cache=True)
+def follow_rows(
+    rows: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    yaw: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    damage: np.ndarray,
+    hint: np.ndarray,
+    table: np.ndarray,
+    half: int,
+    inside: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    heading: np.ndarray,
+    length: float,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    edges: np.ndarray,
+    neighbours: int,
+    snap_f: tuple[np.ndarray, ...],
+    seg_out: np.ndarray,
+    on_out: np.ndarray,
+    missed: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:func:`follow` for the cars ``rows`` of the full arrays, written to rows ``rows`` of a snapshot's arrays, at
+    the start of an episode (distance 0).
+
+    Args:
+        rows: (k,) the cars.
+        px, py, yaw, vx, vy, damage: (n,) the whole batch's state.
+        hint: (k,) the cars' start segments.
+        snap_f: the snapshot's (n,) x, y, yaw, speed, centreline speed, s, d, heading error, distance, damage.
+        seg_out, on_out: the snapshot's (n,) segment and on-road arrays.
+        missed: (k,) set where the on-road test fell back (see :func:`contains`).
+    """
+    k = rows.shape[0]
+    gx, gy, gyaw, gvx, gvy = np.empty(k), np.empty(k), np.empty(k), np.empty(k), np.empty(k)
+    for r in range(k):
+        i = rows[r]
+        gx[r], gy[r], gyaw[r], gvx[r], gvy[r] = px[i], py[i], yaw[i], vx[i], vy[i]
+    zeros = np.zeros(k)
+    out = np.empty((7, k))
+    seg = np.empty(k, dtype=np.int64)
+    on = np.empty(k, dtype=np.bool_)
+    follow(
+        gx, gy, gyaw, gvx, gvy, hint, zeros, zeros, table, half, inside, s_vertex, seg_len, heading, length, centre,
+        seg_dir, edges, neighbours, out, seg, on, missed,
+    )  # fmt: skip
+    x_o, y_o, yaw_o, speed_o, cls_o, s_o, d_o, err_o, dist_o, damage_o = snap_f
+    for r in range(k):
+        i = rows[r]
+        x_o[i], y_o[i], yaw_o[i], damage_o[i] = gx[r], gy[r], gyaw[r], damage[i]
+        s_o[i], d_o[i], err_o[i], cls_o[i], speed_o[i] = out[0, r], out[1, r], out[3, r], out[4, r], out[5, r]
+        dist_o[i] = 0.0
+        seg_out[i] = seg[r]
+        on_out[i] = on[r]

@@ -634,6 +634,39 @@ class Track:
         self._width_fallback(out[0], out[1], on_road, missed)
         return out, seg, on_road
 
+    def follow_rows(
+        self,
+        rows: np.ndarray,
+        state: tuple[np.ndarray, ...],
+        hint: np.ndarray,
+        window_m: float | None,
+        into: tuple[np.ndarray, ...],
+    ) -> None:
+        """:meth:`follow` for cars ``rows`` starting an episode (distance 0), read from and written to the rows
+        ``rows`` of whole-batch arrays in one compiled call (the env's resets).
+
+        Args:
+            rows: (k,) the cars.
+            state: (n,) x, y, yaw, vx, vy, damage of the whole batch.
+            hint: (k,) the cars' start segments.
+            window_m: see :meth:`project`.
+            into: (n,) x, y, yaw, speed, centreline speed, s, d, heading error, distance, damage (float64), segment
+                index (int64), on road (bool), written at ``rows``.
+        """
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        win = self._window(window_m)
+        missed = np.empty(rows.shape[0], dtype=np.bool_)
+        _kernels.follow_rows(
+            rows, *state, np.ascontiguousarray(hint, dtype=np.int64), self._table, win.half, win.inside, self.s,
+            self.seg_len, self.heading, self.length, self.centre, self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS,
+            into[:10], into[10], into[11], missed,
+        )  # fmt: skip
+        if np.count_nonzero(missed):
+            where = rows[missed]
+            on_road = into[11][where]
+            self._width_fallback(into[5][where], into[6][where], on_road, np.ones(where.shape[0], dtype=np.bool_))
+            into[11][where] = on_road
+
     def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
         """:meth:`contains` for coordinates given as two (n,) arrays and their projection (compiled)."""
         proj = projection
