@@ -237,7 +237,7 @@ def _observe_car(
     yaw: np.ndarray,
     electrics: tuple[np.ndarray, ...],
     geometry: tuple[Any, ...],
-    tables: tuple[np.ndarray, ...],
+    tables: tuple[Any, ...],
     scratch: np.ndarray,
     obs: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
@@ -306,7 +306,7 @@ def _signed_square(alpha: float, v: float) -> float:
 
 
 @numba.njit(cache=True)
-def _judge_car(i: int, cars: tuple[np.ndarray, ...], tables: tuple[np.ndarray, ...], reward: np.ndarray,
+def _judge_car(i: int, cars: tuple[np.ndarray, ...], tables: tuple[Any, ...], reward: np.ndarray,
                code: np.ndarray) -> None:  # fmt: skip  # pragma: no cover - compiled
     """Terminations (all evaluated, in config order; the first that fires counts) and the reward of car ``i``."""
     he, spd, cls, dist, dist_before, d, on_road, damage = cars[:8]
@@ -373,7 +373,7 @@ def _step_serial(
     cars: tuple[np.ndarray, ...],
     electrics: tuple[np.ndarray, ...],
     geometry: tuple[Any, ...],
-    tables: tuple[np.ndarray, ...],
+    tables: tuple[Any, ...],
     scratch: np.ndarray,
     obs: np.ndarray,
     reward: np.ndarray,
@@ -395,7 +395,7 @@ def _step_parallel(
     cars: tuple[np.ndarray, ...],
     electrics: tuple[np.ndarray, ...],
     geometry: tuple[Any, ...],
-    tables: tuple[np.ndarray, ...],
+    tables: tuple[Any, ...],
     scratch: np.ndarray,
     obs: np.ndarray,
     reward: np.ndarray,
@@ -419,7 +419,7 @@ def _observe_rows(
     cars: tuple[np.ndarray, ...],
     electrics: tuple[np.ndarray, ...],
     geometry: tuple[Any, ...],
-    tables: tuple[np.ndarray, ...],
+    tables: tuple[Any, ...],
     scratch: np.ndarray,
     obs: np.ndarray,
 ) -> None:  # pragma: no cover - compiled

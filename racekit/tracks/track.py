@@ -657,8 +657,9 @@ class Track:
         win = self._window(window_m)
         missed = np.empty(rows.shape[0], dtype=np.bool_)
         _kernels.follow_rows(
-            rows, *state, np.ascontiguousarray(hint, dtype=np.int64), self._table, win.half, win.inside, self.s,
-            self.seg_len, self.heading, self.length, self.centre, self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS,
+            rows, state[0], state[1], state[2], state[3], state[4], state[5],
+            np.ascontiguousarray(hint, dtype=np.int64), self._table, win.half, win.inside, self.s, self.seg_len,
+            self.heading, self.length, self.centre, self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS,
             into[:10], into[10], into[11], missed,
         )  # fmt: skip
         if np.count_nonzero(missed):
