@@ -213,7 +213,9 @@ class RaceCore:
             margin = 0.5 * self.vehicle.width_m
             room_left = np.minimum(rs.lateral_m, np.maximum(w_left - margin, 0.0))
             room_right = np.minimum(rs.lateral_m, np.maximum(w_right - margin, 0.0))
-            d0 = self.rng.uniform(-room_right, room_left)
+            # rng.uniform(-room_right, room_left), drawn as numpy does it (low + (high - low) * u), without its
+            # per-call cost with array bounds (10 us: more than the rest of a reset's arithmetic).
+            d0 = -room_right + (room_left + room_right) * self.rng.random(k)
             # Shifted along the left normal (-sin, cos) of the heading.
             x, y = x - d0 * np.sin(heading), y + d0 * np.cos(heading)
             yaw = heading + np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
