@@ -148,6 +148,8 @@ class FusedPlan:
             np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)])), np.float32(scale),
         )  # fmt: skip
         self._tables = (self.ops, self.params, self.bounds, self.counts, d, n_rewards, k)
+        self._all = np.arange(n, dtype=np.int64)
+        self._zeros, self._no_steps = np.zeros(n), np.zeros(n, dtype=np.int64)
 
     @classmethod
     def build(cls, observers: list[Any], rewards: list[Any], terminations: list[Any], n: int) -> FusedPlan | None:
@@ -204,21 +206,28 @@ class FusedPlan:
             steer_rate, elapsed, target, steps: as in :class:`~racekit.context.StepContext`.
             obs, reward, code: the outputs.
         """
-        kernel = _step_parallel if self.parallel else _step_serial
         a = after
         cars = (
             a.heading_error, a.speed, a.centreline_speed, a.distance, before.distance, a.d, a.on_road, a.damage,
             a.x, a.y, a.yaw, steer_rate, elapsed, target, steps,
         )  # fmt: skip
-        return int(kernel(cars, _electrics(state), self._geometry, self._tables, self.scratch, obs, reward, code))
+        electrics, geometry, tables = _electrics(state), self._geometry, self._tables
+        if self.parallel:
+            return int(_step_parallel(cars, electrics, geometry, tables, self.scratch, obs, reward, code))
+        return int(_evaluate(self._all, True, cars, electrics, geometry, tables, self.scratch, obs, reward, code))
 
     def observe(self, rows: np.ndarray, snap: Any, state: Any, obs: np.ndarray) -> None:
         """Fill ``obs[rows]`` with the observations of cars ``rows`` (after a reset), from ``snap`` and ``state``."""
-        s = snap
-        cars = (s.heading_error, s.speed, s.centreline_speed, s.x, s.y, s.yaw)
-        _observe_rows(
-            np.ascontiguousarray(rows, dtype=np.int64), cars, _electrics(state), self._geometry, self._tables,
-            self.scratch, obs,
+        s, zeros = snap, self._zeros
+        # The step's kernel, observing only: the judging inputs are placeholders of the same types (one compiled
+        # function for both, not two: compiling costs seconds on a cold cache).
+        cars = (
+            s.heading_error, s.speed, s.centreline_speed, s.distance, s.distance, s.d, s.on_road, s.damage, s.x, s.y,
+            s.yaw, zeros, zeros, zeros, self._no_steps,
+        )  # fmt: skip
+        _evaluate(
+            np.ascontiguousarray(rows, dtype=np.int64), False, cars, _electrics(state), self._geometry, self._tables,
+            self.scratch, obs, zeros, self._no_steps,
         )  # fmt: skip
 
 
@@ -369,7 +378,9 @@ def _judge_car(i: int, cars: tuple[np.ndarray, ...], tables: tuple[Any, ...], re
 
 
 @numba.njit(cache=True)
-def _step_serial(
+def _evaluate(
+    rows: np.ndarray,
+    judge: bool,
     cars: tuple[np.ndarray, ...],
     electrics: tuple[np.ndarray, ...],
     geometry: tuple[Any, ...],
@@ -379,14 +390,16 @@ def _step_serial(
     reward: np.ndarray,
     code: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """Judge and observe every car; return the number of episodes that ended."""
+    """Judge (when ``judge``) and observe cars ``rows``; return the number of episodes that ended."""
     he, spd, cls, x, y, yaw = cars[0], cars[1], cars[2], cars[8], cars[9], cars[10]
     ended = 0
-    for i in range(he.shape[0]):
-        _judge_car(i, cars, tables, reward, code)
+    for r in range(rows.shape[0]):
+        i = rows[r]
+        if judge:
+            _judge_car(i, cars, tables, reward, code)
+            if code[i] >= 0:
+                ended += 1
         _observe_car(i, he, spd, cls, x, y, yaw, electrics, geometry, tables, scratch, obs)
-        if code[i] >= 0:
-            ended += 1
     return ended
 
 
@@ -401,7 +414,7 @@ def _step_parallel(
     reward: np.ndarray,
     code: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`_step_serial` with the cars spread over the cores."""
+    """:func:`_evaluate` of every car, judged, with the cars spread over the cores."""
     he, spd, cls, x, y, yaw = cars[0], cars[1], cars[2], cars[8], cars[9], cars[10]
     for i in numba.prange(he.shape[0]):
         _judge_car(i, cars, tables, reward, code)
@@ -411,19 +424,3 @@ def _step_parallel(
         if code[i] >= 0:
             ended += 1
     return ended
-
-
-@numba.njit(cache=True)
-def _observe_rows(
-    rows: np.ndarray,
-    cars: tuple[np.ndarray, ...],
-    electrics: tuple[np.ndarray, ...],
-    geometry: tuple[Any, ...],
-    tables: tuple[Any, ...],
-    scratch: np.ndarray,
-    obs: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """Observe cars ``rows`` only."""
-    he, spd, cls, x, y, yaw = cars
-    for r in range(rows.shape[0]):
-        _observe_car(rows[r], he, spd, cls, x, y, yaw, electrics, geometry, tables, scratch, obs)
