@@ -114,6 +114,8 @@ def cast_rays(
     return out
 
 
+# racekit/fused.py compiles this into its kernels. Numba's cache checks only the caller's own file: after editing
+# this function, touch racekit/fused.py (or clear its __pycache__), or the fused kernels keep the old version.
 @numba.njit(cache=True)
 def _cast_car(
     i: int,
