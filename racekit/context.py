@@ -28,7 +28,8 @@ class World:
         shared: scratch space of the components built for one env (its observers, action space, reward terms and
             terminations all get the same World). A plugin keeps state there that several of its components read,
             e.g. per-car quantities computed once per step for a reward term and two terminations. The env also
-            records its current stage under ``"stage"`` (see :meth:`~racekit.envs.core.RaceCore.set_stage`).
+            records its current stage under ``"stage"`` (see :meth:`~racekit.envs.core.RaceCore.set_stage`), and
+            the LiDAR components share the track's bucketed edges under ``"lidar_grid"``.
     """
 
     track: Track
@@ -97,12 +98,12 @@ def snapshot(
         window_m: half-width of the hinted projection's search, m of arc length (see :meth:`Track.project`).
     """
     if hint is not None and previous is not None:
-        proj, on_road, heading_error, centreline_speed, speed, distance = track.follow(
+        rows, index, on_road = track.follow_arrays(
             state.x, state.y, state.yaw, state.vx, state.vy, hint, previous.s, previous.distance, window_m
         )
         return Snapshot(
-            x=state.x.copy(), y=state.y.copy(), yaw=state.yaw.copy(), speed=speed, centreline_speed=centreline_speed,
-            s=proj.s, d=proj.d, index=proj.index, heading_error=heading_error, on_road=on_road, distance=distance,
+            x=state.x.copy(), y=state.y.copy(), yaw=state.yaw.copy(), speed=rows[5], centreline_speed=rows[4],
+            s=rows[0], d=rows[1], index=index, heading_error=rows[3], on_road=on_road, distance=rows[6],
             damage=state.damage.copy(),
         )  # fmt: skip
     if hint is None:
@@ -131,6 +132,30 @@ def snapshot(
         distance=distance,
         damage=state.damage.copy(),
     )
+
+
+def restart(snap: Snapshot, track: Track, state: CarState, idx: np.ndarray, hint: np.ndarray, window_m: float) -> None:
+    """Measure cars ``idx`` afresh in ``snap``, in place, at the start of new episodes (distance 0).
+
+    Args:
+        snap: the batch's snapshot.
+        track: the track.
+        state: the cars, already placed.
+        idx: ``(k,)`` the cars starting.
+        hint: ``(k,)`` their start segments (a local search, right on a figure-of-eight).
+        window_m: half-width of the hinted search, m.
+    """
+    # One compiled call, as a step measures the cars, reading and writing the whole batch's arrays at idx.
+    track.follow_rows(
+        idx,
+        (state.x, state.y, state.yaw, state.vx, state.vy, state.damage),
+        hint,
+        window_m,
+        (
+            snap.x, snap.y, snap.yaw, snap.speed, snap.centreline_speed, snap.s, snap.d, snap.heading_error,
+            snap.distance, snap.damage, snap.index, snap.on_road,
+        ),
+    )  # fmt: skip
 
 
 @dataclass

@@ -179,3 +179,146 @@ def follow(
         out[5, i] = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
         ds = (out[0, i] - prev_s[i] + 0.5 * length) % length - 0.5 * length
         out[6, i] = prev_distance[i] + ds
+
+
+@numba.njit(cache=True, parallel=True)
+def follow_parallel(
+    px: np.ndarray,
+    py: np.ndarray,
+    yaw: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    hint: np.ndarray,
+    prev_s: np.ndarray,
+    prev_distance: np.ndarray,
+    table: np.ndarray,
+    half: int,
+    inside: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    heading: np.ndarray,
+    length: float,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    edges: np.ndarray,
+    neighbours: int,
+    out: np.ndarray,
+    seg_out: np.ndarray,
+    on_out: np.ndarray,
+    missed: np.ndarray,
+    chunks: int,
+) -> None:  # pragma: no cover - compiled
+    """:func:`follow` with the cars split into ``chunks`` contiguous chunks, one per thread (same per-car
+    arithmetic)."""
+    n = px.shape[0]
+    size = (n + chunks - 1) // chunks
+    for c in numba.prange(chunks):
+        lo = c * size
+        hi = min(lo + size, n)
+        if lo < hi:
+            follow(
+                px[lo:hi], py[lo:hi], yaw[lo:hi], vx[lo:hi], vy[lo:hi], hint[lo:hi], prev_s[lo:hi],
+                prev_distance[lo:hi], table, half, inside, s_vertex, seg_len, heading, length, centre, seg_dir,
+                edges, neighbours, out[:, lo:hi], seg_out[lo:hi], on_out[lo:hi], missed[lo:hi],
+            )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def frame(
+    s_in: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    heading: np.ndarray,
+    w_left: np.ndarray,
+    w_right: np.ndarray,
+    length: float,
+    points: np.ndarray,
+    heading_out: np.ndarray,
+    left_out: np.ndarray,
+    right_out: np.ndarray,
+    seg_out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:meth:`Track.frame_at` in one loop: the segment holding each arc length (modulo the length; the last vertex
+    at or before it, as ``searchsorted(side="right") - 1``), the point on it, its heading and the interpolated
+    widths."""
+    n_seg = centre.shape[0]
+    for i in range(s_in.shape[0]):
+        s = s_in[i] % length
+        lo, hi = 0, s_vertex.shape[0]  # first vertex with s_vertex > s
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if s_vertex[mid] <= s:
+                lo = mid + 1
+            else:
+                hi = mid
+        j = min(max(lo - 1, 0), n_seg - 1)
+        t = (s - s_vertex[j]) / seg_len[j]
+        k = (j + 1) % n_seg
+        points[i, 0] = centre[j, 0] + t * (seg_dir[j, 0] * seg_len[j])
+        points[i, 1] = centre[j, 1] + t * (seg_dir[j, 1] * seg_len[j])
+        heading_out[i] = heading[j]
+        left_out[i] = w_left[j] + t * (w_left[k] - w_left[j])
+        right_out[i] = w_right[j] + t * (w_right[k] - w_right[j])
+        seg_out[i] = j
+
+
+@numba.njit(cache=True)
+def follow_rows(
+    rows: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    yaw: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    damage: np.ndarray,
+    hint: np.ndarray,
+    table: np.ndarray,
+    half: int,
+    inside: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    heading: np.ndarray,
+    length: float,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    edges: np.ndarray,
+    neighbours: int,
+    snap_f: tuple[np.ndarray, ...],
+    seg_out: np.ndarray,
+    on_out: np.ndarray,
+    missed: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:func:`follow` for the cars ``rows`` of the full arrays, written to rows ``rows`` of a snapshot's arrays, at
+    the start of an episode (distance 0).
+
+    Args:
+        rows: (k,) the cars.
+        px, py, yaw, vx, vy, damage: (n,) the whole batch's state.
+        hint: (k,) the cars' start segments.
+        snap_f: the snapshot's (n,) x, y, yaw, speed, centreline speed, s, d, heading error, distance, damage.
+        seg_out, on_out: the snapshot's (n,) segment and on-road arrays.
+        missed: (k,) set where the on-road test fell back (see :func:`contains`).
+    """
+    k = rows.shape[0]
+    gx, gy, gyaw, gvx, gvy = np.empty(k), np.empty(k), np.empty(k), np.empty(k), np.empty(k)
+    for r in range(k):
+        i = rows[r]
+        gx[r], gy[r], gyaw[r], gvx[r], gvy[r] = px[i], py[i], yaw[i], vx[i], vy[i]
+    zeros = np.zeros(k)
+    out = np.empty((7, k))
+    seg = np.empty(k, dtype=np.int64)
+    on = np.empty(k, dtype=np.bool_)
+    follow(
+        gx, gy, gyaw, gvx, gvy, hint, zeros, zeros, table, half, inside, s_vertex, seg_len, heading, length, centre,
+        seg_dir, edges, neighbours, out, seg, on, missed,
+    )  # fmt: skip
+    x_o, y_o, yaw_o, speed_o, cls_o, s_o, d_o, err_o, dist_o, damage_o = snap_f
+    for r in range(k):
+        i = rows[r]
+        x_o[i], y_o[i], yaw_o[i], damage_o[i] = gx[r], gy[r], gyaw[r], damage[i]
+        s_o[i], d_o[i], err_o[i], cls_o[i], speed_o[i] = out[0, r], out[1, r], out[3, r], out[4, r], out[5, r]
+        dist_o[i] = 0.0
+        seg_out[i] = seg[r]
+        on_out[i] = on[r]

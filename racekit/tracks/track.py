@@ -17,6 +17,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import shapely
 
@@ -31,6 +32,8 @@ _CUSP_TURN = np.deg2rad(150.0)
 _CUSP_MAX_FRACTION = 0.1  # "very short": shorter than this fraction of the median segment
 # The global search builds an (n, N) table; bigger batches are cut into pieces of about this many elements.
 _GLOBAL_CHUNK = 1 << 20
+# Cars per call from which Track.follow runs on all cores.
+_PARALLEL_FROM = 128
 # Neighbouring edge segments (each side of the projected segment) searched by `contains`.
 _EDGE_NEIGHBOURS = 2
 
@@ -507,12 +510,16 @@ class Track:
             (points (n, 2), headings (n,), w_left (n,), w_right (n,), segment indices (n,)), as :meth:`point_at`,
             :meth:`heading_at` and :meth:`widths_at` give them.
         """
-        seg, t = self._locate(s)
-        nxt = (seg + 1) % len(self.centre)
-        points = self.centre[seg] + t[:, None] * (self.seg_dir[seg] * self.seg_len[seg][:, None])
-        w_left = self.w_left[seg] + t * (self.w_left[nxt] - self.w_left[seg])
-        w_right = self.w_right[seg] + t * (self.w_right[nxt] - self.w_right[seg])
-        return points, self.heading[seg], w_left, w_right, seg
+        arc = np.ascontiguousarray(s, dtype=np.float64).reshape(-1)
+        n = arc.shape[0]
+        points, heading, w_left, w_right = np.empty((n, 2)), np.empty(n), np.empty(n), np.empty(n)
+        seg = np.empty(n, dtype=np.intp)
+        # Compiled: the env calls this for every reset, where a dozen numpy calls cost more than the arithmetic.
+        _kernels.frame(
+            arc, self.s, self.seg_len, self.centre, self.seg_dir, self.heading, self.w_left, self.w_right,
+            self.length, points, heading, w_left, w_right, seg,
+        )  # fmt: skip
+        return points, heading, w_left, w_right, seg
 
     def point_at(self, s: np.ndarray) -> np.ndarray:
         """(n, 2) centre-line points at arc lengths ``s`` (n,), metres, taken modulo the length."""
@@ -588,21 +595,78 @@ class Track:
         Returns:
             (projection, on_road, heading_error, centreline_speed, speed, distance).
         """
+        out, seg, on_road = self.follow_arrays(x, y, yaw, vx, vy, hint, prev_s, prev_distance, window_m)
+        return Projection(s=out[0], d=out[1], index=seg, heading=out[2]), on_road, out[3], out[4], out[5], out[6]
+
+    def follow_arrays(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        vx: np.ndarray,
+        vy: np.ndarray,
+        hint: np.ndarray,
+        prev_s: np.ndarray,
+        prev_distance: np.ndarray,
+        window_m: float | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`follow` as raw arrays (the env's hot path, without building a :class:`Projection`).
+
+        Returns:
+            ``(7, n)`` rows s, d, heading, heading error, speed along the centre line, speed, distance; ``(n,)``
+            segment indices; ``(n,)`` on road.
+        """
         n = len(x)
         win = self._window(window_m)
         out = np.empty((7, n))
         seg, on_road, missed = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
         f64 = np.float64
-        _kernels.follow(
+        # Across the cores for big batches (thread start-up costs more than it saves below that).
+        parallel = n >= _PARALLEL_FROM
+        (_kernels.follow_parallel if parallel else _kernels.follow)(
             np.ascontiguousarray(x, dtype=f64), np.ascontiguousarray(y, dtype=f64),
             np.ascontiguousarray(yaw, dtype=f64), np.ascontiguousarray(vx, dtype=f64),
             np.ascontiguousarray(vy, dtype=f64), np.asarray(hint, dtype=np.int64), prev_s, prev_distance,
             self._table, win.half, win.inside, self.s, self.seg_len, self.heading, self.length, self.centre,
             self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS, out, seg, on_road, missed,
+            *((numba.get_num_threads(),) if parallel else ()),
         )  # fmt: skip
-        proj = Projection(s=out[0], d=out[1], index=seg, heading=out[2])
-        self._width_fallback(proj, on_road, missed)
-        return proj, on_road, out[3], out[4], out[5], out[6]
+        self._width_fallback(out[0], out[1], on_road, missed)
+        return out, seg, on_road
+
+    def follow_rows(
+        self,
+        rows: np.ndarray,
+        state: tuple[np.ndarray, ...],
+        hint: np.ndarray,
+        window_m: float | None,
+        into: tuple[np.ndarray, ...],
+    ) -> None:
+        """:meth:`follow` for cars ``rows`` starting an episode (distance 0), read from and written to the rows
+        ``rows`` of whole-batch arrays in one compiled call (the env's resets).
+
+        Args:
+            rows: (k,) the cars.
+            state: (n,) x, y, yaw, vx, vy, damage of the whole batch.
+            hint: (k,) the cars' start segments.
+            window_m: see :meth:`project`.
+            into: (n,) x, y, yaw, speed, centreline speed, s, d, heading error, distance, damage (float64), segment
+                index (int64), on road (bool), written at ``rows``.
+        """
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        win = self._window(window_m)
+        missed = np.empty(rows.shape[0], dtype=np.bool_)
+        _kernels.follow_rows(
+            rows, state[0], state[1], state[2], state[3], state[4], state[5],
+            np.ascontiguousarray(hint, dtype=np.int64), self._table, win.half, win.inside, self.s, self.seg_len,
+            self.heading, self.length, self.centre, self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS,
+            into[:10], into[10], into[11], missed,
+        )  # fmt: skip
+        if np.count_nonzero(missed):
+            where = rows[missed]
+            on_road = into[11][where]
+            self._width_fallback(into[5][where], into[6][where], on_road, np.ones(where.shape[0], dtype=np.bool_))
+            into[11][where] = on_road
 
     def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
         """:meth:`contains` for coordinates given as two (n,) arrays and their projection (compiled)."""
@@ -614,15 +678,15 @@ class Track:
             proj.index.astype(np.int64, copy=False), proj.s, proj.d, self.s, self.seg_len, self.centre, self.seg_dir,
             self._edge_table, _EDGE_NEIGHBOURS, self.length, out, missed,
         )  # fmt: skip
-        self._width_fallback(proj, out, missed)
+        self._width_fallback(proj.s, proj.d, out, missed)
         return out
 
-    def _width_fallback(self, proj: Projection, on_road: np.ndarray, missed: np.ndarray) -> None:
+    def _width_fallback(self, s: np.ndarray, d: np.ndarray, on_road: np.ndarray, missed: np.ndarray) -> None:
         """Where the compiled edge test met no nearby edge segment (only with odd geometry), judge ``on_road`` by
-        the interpolated vertex widths instead, in place."""
-        if missed.any():
-            w_left, w_right = self.widths_at(proj.s[missed])
-            on_road[missed] = np.abs(proj.d[missed]) <= np.where(proj.d[missed] >= 0.0, w_left, w_right)
+        the interpolated vertex widths at arc positions ``s`` and offsets ``d`` instead, in place."""
+        if np.count_nonzero(missed):  # several times cheaper than .any() on small arrays
+            w_left, w_right = self.widths_at(s[missed])
+            on_road[missed] = np.abs(d[missed]) <= np.where(d[missed] >= 0.0, w_left, w_right)
 
     # ------------------------------------------------------------------ other
 
