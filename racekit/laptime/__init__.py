@@ -205,6 +205,8 @@ def _line(ref: Reference, st: Any, qss_line: Reference, v_qss: np.ndarray) -> di
             "speed": speed.tolist(), "t": t.tolist(), "steer": st.states["delta"].tolist(),
             "yaw": (ref.heading + st.states["xi"]).tolist(), "f_drive": st.controls["f_drive"].tolist(),
             "f_brake": st.controls["f_brake"].tolist(),
+            # The whole solution (states and commands on the reference grid): the replay's warm start.
+            "solution": {k: np.asarray(v).tolist() for k, v in {**st.states, **st.controls}.items()},
         }  # fmt: skip
     return {
         "source": "qss",  # type: ignore[dict-item]

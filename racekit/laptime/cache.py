@@ -19,7 +19,7 @@ from racekit.tracks import Track
 from racekit.vehicles.params import VehicleParams
 
 # Bump when a change to the method changes the numbers: old entries are then ignored.
-SOLVER_VERSION = "2"
+SOLVER_VERSION = "3"
 
 
 def cache_dir() -> Path:

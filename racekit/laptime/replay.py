@@ -1,0 +1,144 @@
+"""Replaying ``T_ref``'s solution in the simulator: ``T_replay`` and ``T_replay / T_ref``.
+
+The replay drives a plan solved like ``T_ref`` (the same drivable problem, :mod:`racekit.laptime.singletrack`) with
+the tyres' friction scaled by ``mu_scale`` (0.97 by default) and a wider edge margin, so the LQR feedback of
+:class:`~racekit.laptime.tracker.LqrTracker` has grip and road to correct with; the car itself keeps its full
+friction, and ``T_replay`` is compared with the true ``T_ref``.
+
+:func:`replay_laps` drives two laps from rest at the start line through the env: the first is the standing lap
+(compared with ``t_ref_standing_s``, as agents' evaluations are), the second the flying lap (compared with the
+flying ``T_ref``, which is periodic: that is "replaying T_ref's solution").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from racekit.context import snapshot
+from racekit.envs.race_env import RaceEnv
+from racekit.laptime.envelope import Envelope
+from racekit.laptime.reference import reference_line
+from racekit.laptime.singletrack import solve_single_track
+from racekit.laptime.tracker import LqrTracker, ReplayPlan
+from racekit.tracks import Track
+from racekit.vehicles.params import VehicleParams
+
+# Friction share of the replay plan: 3 % of grip left for the feedback (measured: see docs/laptime.md).
+DEFAULT_MU_SCALE = 0.97
+# Edge margin of the replay plan, share of the median road width (T_ref keeps 2 %).
+DEFAULT_MARGIN_SHARE = 0.05
+# Slip angles of the replay plan within this share of the tyres' peak (the optimum drifts past it).
+DEFAULT_SLIP_SHARE = 0.9
+# The replay's action rate, Hz (the agents' default is 5 Hz; simple2d integrates at 100 Hz).
+REPLAY_ACTION_HZ = 50.0
+
+
+def replay_plan(
+    track: Track,
+    vehicle: VehicleParams,
+    entry: dict[str, Any],
+    mu_scale: float = DEFAULT_MU_SCALE,
+    margin_share: float = DEFAULT_MARGIN_SHARE,
+    slip_share: float | None = DEFAULT_SLIP_SHARE,
+) -> tuple[ReplayPlan | None, dict[str, Any]]:
+    """The plan to replay for a limit entry: solved once (warm-started from ``T_ref``'s solution) and kept in the
+    entry (``entry["replay_plan"]``; the caller stores the entry).
+
+    Args:
+        track: the track.
+        vehicle: the car.
+        entry: the limit entry (:func:`racekit.laptime.solve_limit`) with ``T_ref``'s solution.
+        mu_scale: friction share the plan uses.
+        margin_share: edge margin of the plan, share of the median road width.
+
+    Returns:
+        (the plan, or None where there is no ``T_ref`` solution or the solve did not converge; its statistics).
+    """
+    setup = {"mu_scale": mu_scale, "margin_share": margin_share, "slip_share": slip_share}
+    kept = entry.get("replay_plan")
+    if kept is not None and kept.get("setup") == setup:
+        plan = ReplayPlan.from_dict(kept["plan"]) if kept.get("plan") else None
+        return plan, kept["stats"]
+    solution = entry.get("line", {}).get("solution")
+    if entry.get("t_ref_s") is None or solution is None:
+        return None, {"status": "no T_ref solution to replay"}
+    ref = reference_line(track, float(entry["ds_m"]))
+    width = float(np.median(np.asarray(track.w_left) + np.asarray(track.w_right)))
+    margin = max(margin_share * width, float(entry["margin_m"]))
+    guess = {k: np.asarray(v) for k, v in solution.items()}
+    guess["n"] = np.clip(guess["n"], -ref.w_right + margin, ref.w_left - margin)
+    result = solve_single_track(
+        ref, vehicle, Envelope.from_vehicle(vehicle), margin, guess, mu_scale=mu_scale, slip_share=slip_share
+    )
+    stats = {**result.stats, "lap_s": result.lap_time_s, "margin_m": margin}
+    plan = None
+    if result.converged:
+        plan = ReplayPlan(
+            xy=ref.xy, heading=ref.heading, kappa=ref.kappa, length=ref.length,
+            states=result.states, controls=result.controls,
+        )  # fmt: skip
+    entry["replay_plan"] = {"setup": setup, "stats": stats, "plan": plan.to_dict() if plan is not None else None}
+    return plan, stats
+
+
+def place_on_plan(env: RaceEnv, plan: ReplayPlan) -> None:
+    """Put the env's car on the plan's state at its start (``s = 0``): pose, body velocities, yaw rate, steering
+    angle, pedal positions, the plan's gear and (on simple2d) its load-transfer acceleration; the env's lap distance
+    then counts from there. The env starts cars from rest: a flying lap needs the car at speed where the plan is."""
+    core = env.core
+    st = core.backend.state
+    x0 = {k: float(v[0]) for k, v in plan.states.items()}
+    xy = plan.xy[0] + x0["n"] * np.array([-math.sin(plan.heading[0]), math.cos(plan.heading[0])])
+    index = np.array([0])
+    yaw = plan.heading[0] + x0["xi"]
+    core.backend.place(index, np.array([xy[0]]), np.array([xy[1]]), np.array([yaw]), np.array([x0["vx"]]))
+    st.vy[0], st.yaw_rate[0], st.steer[0] = x0["vy"], x0["r"], x0["delta"]
+    st.throttle[0], st.brake[0] = x0["throttle"], x0["brake"]
+    st.gear[0] = int(plan.controls["gear"][0])
+    ax = getattr(core.backend, "_ax", None)
+    if ax is not None:  # simple2d's last-step acceleration, which sets the load transfer
+        ax[0] = float(plan.controls["ax"][0])
+    core.snap = snapshot(core.track, st, hint=None)
+
+
+def replay_lap(env: RaceEnv, plan: ReplayPlan) -> dict[str, Any]:
+    """Drive one flying lap of ``plan`` with :class:`LqrTracker`, starting on the plan's own state at ``s = 0``.
+
+    Args:
+        env: an env with ``action=direct`` (its stage is set here: one lap).
+
+    Returns:
+        ``lap_time_s`` (None where the lap was not completed), ``completion``, ``termination``, ``max_error_m``
+        (largest distance from the plan's line), and the trajectory's ``t``, ``x``, ``y``, ``speed``, ``n_error``.
+    """
+    env.core.set_stage(1.0, random_start=None)
+    driver = LqrTracker(env, plan)
+    obs, _ = env.reset(seed=0)
+    place_on_plan(env, plan)
+    driver.reset()
+    core = env.core
+    rows = []
+    done, t, info = False, 0.0, {}
+    lap = None
+    while not done:
+        action = driver(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        t += core.dt
+        st = core.backend.state
+        rows.append((t, float(st.x[0]), float(st.y[0]), math.hypot(float(st.vx[0]), float(st.vy[0])), driver.error_n))
+        if info.get("lap_time") is not None and np.isfinite(info["lap_time"]):
+            lap = float(info["lap_time"])
+    traj = np.asarray(rows)
+    assert core.snap is not None
+    return {
+        "lap_time_s": lap,
+        "completion": float(min(core.snap.distance[0] / core.track.length, 1.0)),
+        "termination": str(info.get("termination", "")),
+        "max_error_m": float(np.max(np.abs(traj[:, 4]))),
+        "t": traj[:, 0].tolist(), "x": traj[:, 1].tolist(), "y": traj[:, 2].tolist(), "speed": traj[:, 3].tolist(),
+        "n_error": traj[:, 4].tolist(),
+    }  # fmt: skip
