@@ -325,9 +325,8 @@ def optimal_command(args: list[str]) -> int:
     return 0
 
 
-# Share of the optimal speed profile the baseline drives by default: 0.8 completes a lap on six of seven pairs
-# measured (not reinvent2022_champ, which needs 0.6); at 0.9 the oval leaves the road (see
-# docs/laptime.md, "The baseline driver").
+# The Stanley-type follower (tracker=stanley): share of the optimal speed profile it drives by default (0.8
+# completes a lap on six of seven pairs measured; at 0.9 the oval leaves the road) and its action rate.
 DEFAULT_SPEED_SCALE = 0.8
 BASELINE_ACTION_HZ = 20.0
 
@@ -336,17 +335,22 @@ def baseline_command(args: list[str]) -> int:
     from racekit.config import load_spec
     from racekit.envs.core import build_track
     from racekit.evaluation import format_summary, lap_env, run_episodes, write_evaluation
-    from racekit.laptime import solve_limit
+    from racekit.laptime import cache, solve_limit
     from racekit.laptime.baseline import LineFollower
+    from racekit.laptime.replay import REPLAY_ACTION_HZ, replay_lap, replay_plan, standing_driver
 
-    options, overrides = _split_options(args, ("episodes", "out", "speed_scale"))
-    # The tracking controller commands a steering angle (action=direct) unless the user names an action space:
-    # through the thesis's steering-rate integrator it would chase its own angle one step late.
+    options, overrides = _split_options(args, ("episodes", "out", "speed_scale", "tracker"))
+    tracker = options.get("tracker") or "lqr"
+    if tracker not in ("lqr", "stanley"):
+        raise ConfigError(f"tracker={tracker}: must be lqr (the default) or stanley")
+    # Both controllers command a steering angle (action=direct) unless the user names an action space: through the
+    # thesis's steering-rate integrator they would chase their own angle one step late (the LQR needs direct).
     if not any(a.startswith("action=") for a in overrides if "=" in a):
         overrides = [*overrides, "action=direct"]
-    # And at 20 Hz unless told otherwise: at the agents' 5 Hz a saloon covers 6 m between commands at 30 m/s.
+    # And faster than the agents' 5 Hz (a saloon covers 6 m between commands at 30 m/s): the classical reference.
     if not any(a.startswith("env.action_hz=") for a in overrides):
-        overrides = [*overrides, f"env.action_hz={BASELINE_ACTION_HZ}"]
+        hz = REPLAY_ACTION_HZ if tracker == "lqr" else BASELINE_ACTION_HZ
+        overrides = [*overrides, f"env.action_hz={hz}"]
     speed_scale = _number(options, "speed_scale", float)
     speed_scale = DEFAULT_SPEED_SCALE if speed_scale is None else speed_scale
     if not 0.0 < speed_scale <= 1.2:
@@ -359,27 +363,53 @@ def baseline_command(args: list[str]) -> int:
     track = build_track(spec)
     entry = solve_limit(track, spec.vehicle, check_mesh=False)
     env = lap_env(spec)
-    driver = LineFollower(env, entry["line"], speed_scale=speed_scale)
+    plan = None
+    if tracker == "lqr":
+        # Solved once and kept in the limit's cache entry (stored below).
+        plan, plan_stats = replay_plan(track, spec.vehicle, entry)
+        if plan is None:
+            print(f"no replay plan ({plan_stats.get('status')}): driving the Stanley-type follower", file=sys.stderr)
+            tracker = "stanley"
+    if plan is not None:
+        driver: Any = standing_driver(env, entry, plan)
+    else:
+        driver = LineFollower(env, entry["line"], speed_scale=speed_scale)
     episodes = _number(options, "episodes", int) or spec.eval.episodes
     records = run_episodes(spec, driver, episodes, env=env)
     out = Path(options.get("out") or Path("outputs") / "baseline" / f"{track.name}_{spec.vehicle.name}")
     summary = write_evaluation(spec, records, out)
     summary["model"] = "baseline"
-    summary["controller"] = {"type": "stanley", "line": entry["line"]["source"], "speed_scale": speed_scale}
+    summary["controller"] = {"type": tracker, "line": entry["line"]["source"]}
+    if tracker == "stanley":  # the LQR drives the plan's own speeds
+        summary["controller"]["speed_scale"] = speed_scale
+    setup = {"tracker": tracker, "action": spec.action.type, "action_hz": spec.env.action_hz}
+    if plan is not None:
+        summary["controller"]["plan"] = entry["replay_plan"]["setup"]
+        setup.update(entry["replay_plan"]["setup"])
+        # T_replay, flying: one lap of the plan from its own state at s = 0, against the flying T_ref.
+        fly = replay_lap(lap_env(spec), plan)
+        entry["t_replay_flying_s"] = fly["lap_time_s"]
+        entry["t_replay_flying_ratio"] = fly["lap_time_s"] / entry["t_ref_s"] if fly["lap_time_s"] else None
+        entry["t_replay_flying_completion"] = fly["completion"]
+        summary["t_replay_flying_s"] = entry["t_replay_flying_s"]
+        summary["t_replay_flying_ratio"] = entry["t_replay_flying_ratio"]
     lap = summary["lap_time_s"]
     if lap is not None and entry.get("t_ref_standing_s"):
-        # T_replay: the tracking controller's lap in the simulator, noted in the limit's cache entry.
-        from racekit.laptime import cache
-
+        # T_replay from rest: the controller's lap in the evaluation, against T_ref from rest.
         entry["t_replay_s"] = lap["best"]
         entry["t_replay_ratio"] = lap["best"] / entry["t_ref_standing_s"]
-        entry["t_replay_setup"] = {
-            "action": spec.action.type, "action_hz": spec.env.action_hz, "speed_scale": speed_scale,
-        }  # fmt: skip
-        cache.store(entry["key"], entry)
         summary["t_replay_ratio"] = entry["t_replay_ratio"]
+    entry["t_replay_setup"] = {**setup, **({"speed_scale": speed_scale} if tracker == "stanley" else {})}
+    cache.store(entry["key"], entry)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(format_summary(summary))
+    if plan is not None:
+        fly_text = f"{entry['t_replay_flying_s']:.2f} s" if entry["t_replay_flying_s"] else "not completed"
+        ratio = entry["t_replay_flying_ratio"]
+        print(
+            f"T_replay flying: {fly_text} against T_ref {entry['t_ref_s']:.2f} s"
+            + (f": {ratio:.3f} x T_ref" if ratio else f" (off at {entry['t_replay_flying_completion']:.0%})")
+        )
     print(f"summary: {out / 'summary.json'}")
     return 0
 

@@ -8,6 +8,7 @@ caches the result; :func:`cached_limit` only looks it up.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -35,6 +36,35 @@ def default_margin(track: Track) -> float:
     on a 12 m road, 2 cm on a DeepRacer track), so that a tracking controller can drive the line without touching
     the env's off-road rule; it costs the limit a few hundredths of a second."""
     return float(0.02 * np.median(np.asarray(track.w_left) + np.asarray(track.w_right)))
+
+
+def launch_lag(vehicle: VehicleParams, env: Envelope) -> float:
+    """Time a standing start loses to the throttle's first-order lag ``tau``, s (the QSS profile from rest has none).
+
+    From rest the drive force follows the pedal, ``1 - exp(-t / tau)`` of full throttle, up to the share ``c`` of it
+    the driven tyres can take; the car then runs ``tau + t_c (1 - 1 / c)`` behind an instant launch, with
+    ``t_c = -tau ln(1 - c)`` (``tau`` when the engine, not the grip, limits: 0.12 s for the DeepRacer car, 2.6 % of
+    its lap). An identified envelope (another backend) has no lag of simple2d's to add: 0 then.
+
+    Args:
+        vehicle: the car.
+        env: its envelope (the traction-limited launch acceleration at its lowest speed).
+    """
+    from racekit.laptime.envelope import resistance
+    from racekit.laptime.gearbox import gear_force
+
+    tau = vehicle.throttle_time_constant_s
+    if tau <= 0.0 or not env.source.startswith("simple2d"):
+        return 0.0
+    v0 = float(env.speeds_mps[0])
+    full = float(gear_force(vehicle, 1, v0))
+    if full <= 0.0:
+        return 0.0
+    c = min(max((vehicle.mass_kg * float(env.ax_max[0]) + resistance(vehicle, v0)) / full, 1e-3), 1.0)
+    if c >= 1.0:
+        return tau
+    t_c = -tau * math.log(1.0 - c)
+    return tau + t_c * (1.0 - 1.0 / c)
 
 
 def _interp_periodic(ref_from: Reference, ref_to: Reference, values: np.ndarray) -> np.ndarray:
@@ -109,7 +139,7 @@ def solve_limit(
     _, length_weight, alpha, line, v_line = best
     v_stand = speed_profile(line.kappa, line.ds, env, standing_start=True)
     t_qss = lap_time(v_line, line.ds)
-    standing_loss = lap_time(v_stand, line.ds, closed=False) - t_qss
+    standing_loss = lap_time(v_stand, line.ds, closed=False) - t_qss + launch_lag(vehicle, env)
     stats["qss"] = {"wall_s": round(time.perf_counter() - t0, 3), "points": len(ref.s), "length_weight": length_weight}
     guess = {
         "n": alpha,

@@ -22,16 +22,16 @@ from racekit.envs.race_env import RaceEnv
 from racekit.laptime.envelope import Envelope
 from racekit.laptime.reference import reference_line
 from racekit.laptime.singletrack import solve_single_track
-from racekit.laptime.tracker import LqrTracker, ReplayPlan
+from racekit.laptime.tracker import LaunchThenTrack, LqrTracker, ReplayPlan
 from racekit.tracks import Track
 from racekit.vehicles.params import VehicleParams
 
 # Friction share of the replay plan: 3 % of grip left for the feedback (measured: see docs/laptime.md).
-DEFAULT_MU_SCALE = 0.97
+DEFAULT_MU_SCALE = 1.0
 # Edge margin of the replay plan, share of the median road width (T_ref keeps 2 %).
-DEFAULT_MARGIN_SHARE = 0.05
+DEFAULT_MARGIN_SHARE = 0.08
 # Slip angles of the replay plan within this share of the tyres' peak (the optimum drifts past it).
-DEFAULT_SLIP_SHARE = 0.9
+DEFAULT_SLIP_SHARE = 0.7
 # The replay's action rate, Hz (the agents' default is 5 Hz; simple2d integrates at 100 Hz).
 REPLAY_ACTION_HZ = 50.0
 
@@ -84,6 +84,27 @@ def replay_plan(
     return plan, stats
 
 
+# The launch follower's speed gain: pedal per share of the plan's median speed (10 % short: full throttle).
+LAUNCH_SPEED_GAIN = 20.0
+
+
+def standing_driver(env: RaceEnv, entry: dict[str, Any], plan: ReplayPlan) -> LaunchThenTrack:
+    """The driver of a lap from rest (an evaluation's): the Stanley-type follower launches the car on ``T_ref``'s
+    line with a stiff speed loop (full throttle until it is near the plan's speed: the grip caps of the follower
+    still hold), then :class:`LqrTracker` drives the plan.
+
+    Args:
+        env: the env (``action=direct``).
+        entry: the limit entry (its ``line``).
+        plan: the replay plan.
+    """
+    from racekit.laptime.baseline import LineFollower
+
+    gain = LAUNCH_SPEED_GAIN / max(float(np.median(plan.states["vx"])), 1e-3)
+    follower = LineFollower(env, entry["line"], speed_scale=1.0, speed_gain=gain)
+    return LaunchThenTrack(follower, LqrTracker(env, plan))
+
+
 def place_on_plan(env: RaceEnv, plan: ReplayPlan) -> None:
     """Put the env's car on the plan's state at its start (``s = 0``): pose, body velocities, yaw rate, steering
     angle, pedal positions, the plan's gear and (on simple2d) its load-transfer acceleration; the env's lap distance
@@ -121,7 +142,8 @@ def replay_lap(env: RaceEnv, plan: ReplayPlan) -> dict[str, Any]:
     driver.reset()
     core = env.core
     rows = []
-    done, t, info = False, 0.0, {}
+    done, t = False, 0.0
+    info: dict[str, Any] = {}
     lap = None
     while not done:
         action = driver(obs)

@@ -123,9 +123,9 @@ class LqrTracker:
         plan: ReplayPlan,
         lateral_tolerance_m: float | None = None,
         heading_tolerance: float = 0.05,
-        speed_tolerance: float = 0.03,
+        speed_tolerance: float = 0.01,
         steer_tolerance: float = 0.1,
-        pedal_tolerance: float = 0.03,
+        pedal_tolerance: float = 0.1,
     ) -> None:
         if env.core.spec.action.type != "throttle_steer":
             from racekit.errors import ConfigError
@@ -255,3 +255,40 @@ class LqrTracker:
         pedal = min(max(cmd[1], 0.0), 1.0) - min(max(cmd[2], 0.0), 1.0)
         steer = min(max(cmd[0] / self.vehicle.max_steer_rad, -1.0), 1.0)
         return np.array([pedal, steer], dtype=np.float32)
+
+
+class LaunchThenTrack:
+    """A lap from rest: the Stanley-type :class:`~racekit.laptime.baseline.LineFollower` launches the car on the
+    plan's line until it has reached ``handover`` of the plan's speed where it is, then :class:`LqrTracker` drives.
+
+    The LQR is linearised along the plan at the plan's speeds; from rest the car is far from that (at a few m/s the
+    car turns as its wheels point and the plan's steering, which includes the slip of a car at the limit, is too
+    much), and a standing start is not what the plan describes. The follower caps its pedals to the tyres' grip.
+
+    Args:
+        follower: the launch controller (same env).
+        tracker: the tracking controller.
+        handover: share of the plan's speed at which the tracker takes over.
+    """
+
+    def __init__(self, follower: Any, tracker: LqrTracker, handover: float = 0.97) -> None:
+        self.follower = follower
+        self.tracker = tracker
+        self.handover = handover
+        self.tracking = False
+
+    def reset(self) -> None:
+        """A new episode: launch again."""
+        self.follower.reset()
+        self.tracker.reset()
+        self.tracking = False
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """The follower's action until the handover, then the tracker's."""
+        if int(self.tracker.env.core.steps[0]) == 0:  # a new episode (the evaluation loop resets only the env)
+            self.reset()
+        if not self.tracking:
+            st = self.tracker.env.core.backend.state
+            s, _, _ = self.tracker._project(float(st.x[0]), float(st.y[0]))
+            self.tracking = float(st.vx[0]) >= self.handover * float(self.tracker._at(s)[0][2])
+        return self.tracker(obs) if self.tracking else self.follower(obs)

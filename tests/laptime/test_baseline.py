@@ -1,4 +1,4 @@
-"""The baseline driver: a real lap of the oval through ``racekit evaluate controller=baseline`` on the real solve."""
+"""The baseline driver: real laps through ``racekit evaluate controller=baseline`` on the real solve."""
 
 from __future__ import annotations
 
@@ -9,10 +9,6 @@ from pathlib import Path
 import pytest
 
 from racekit.cli import main
-
-# Below the default 0.8, which is within 2.5 % of where the oval stops completing (0.82 leaves the road): the test
-# checks the controller, not that edge.
-SPEED_SCALE = 0.7
 
 
 @pytest.fixture()
@@ -26,28 +22,35 @@ def limit_cache(tmp_path: Path):
         os.environ["RACEKIT_CACHE"] = old
 
 
-def test_baseline_completes_the_oval_between_the_limit_and_its_scaled_profile(tmp_path: Path, limit_cache: Path):
+def test_replaying_t_refs_solution_comes_within_3_percent_of_t_ref(tmp_path: Path, limit_cache: Path):
+    """The issue's bar: the LQR replay of T_ref's solution drives a flying lap within 3 % of the flying T_ref, and
+    its lap from rest (the evaluation's, in summary.json) within 3 % of T_ref from rest; neither beats the limit.
+    Measured on reinvent2018 / deepracer: 4.19 s flying against 4.155 s (1.007), 4.74 s from rest against 4.67 s
+    (1.014)."""
     out = tmp_path / "base"
     rc = main([
-        "evaluate", "controller=baseline", "track=oval", "vehicle=etk800", "episodes=1", f"out={out}",
-        f"speed_scale={SPEED_SCALE}",
+        "evaluate", "controller=baseline", "track=reinvent2018", "vehicle=deepracer", "episodes=1", f"out={out}",
     ])  # fmt: skip
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["completion"] == pytest.approx(1.0, abs=1e-2) and summary["lap_time_s"] is not None
-    lap = summary["lap_time_s"]["best"]
     entry = json.loads(next(limit_cache.rglob("*.json")).read_text())
-    t_ref = entry["t_ref_standing_s"]
-    # No lap beats the limit; one driven at a share of the optimal profile takes at most 1 / share of its time
-    # (measured on the oval at 0.7: 38.8 s against 29.0 s, ratio 1.34; 1 / 0.7 = 1.43).
-    assert t_ref < lap <= 1.02 * t_ref / SPEED_SCALE
-    assert entry["t_replay_s"] == pytest.approx(lap) and entry["t_replay_ratio"] == pytest.approx(lap / t_ref)
-    assert summary["controller"]["speed_scale"] == SPEED_SCALE
+    flying, t_ref = entry["t_replay_flying_s"], entry["t_ref_s"]
+    assert t_ref < flying <= 1.03 * t_ref
+    assert entry["t_replay_flying_ratio"] == pytest.approx(flying / t_ref)
+    lap, t_ref_standing = summary["lap_time_s"]["best"], entry["t_ref_standing_s"]
+    assert t_ref_standing < lap <= 1.03 * t_ref_standing
+    assert entry["t_replay_s"] == pytest.approx(lap) and entry["t_replay_ratio"] == pytest.approx(lap / t_ref_standing)
+    assert summary["controller"]["type"] == "lqr" and summary["t_replay_flying_ratio"] == entry["t_replay_flying_ratio"]
+    # The plan keeps its slip angles inside the tyres' peak and is kept in the cache entry for the next replay.
+    assert entry["replay_plan"]["stats"]["success"] and entry["replay_plan"]["setup"]["slip_share"] < 1.0
 
 
-def test_baseline_rejects_a_speed_scale_outside_its_range(capsys: pytest.CaptureFixture[str]):
+def test_baseline_rejects_a_speed_scale_or_tracker_outside_its_range(capsys: pytest.CaptureFixture[str]):
     rc = main(["evaluate", "controller=baseline", "track=oval", "vehicle=etk800", "speed_scale=0"])
     assert rc == 2 and "speed_scale=0" in capsys.readouterr().err
+    rc = main(["evaluate", "controller=baseline", "track=oval", "vehicle=etk800", "tracker=mpc"])
+    assert rc == 2 and "tracker=mpc" in capsys.readouterr().err
 
 
 def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(

@@ -160,11 +160,12 @@ def test_baseline_driver_writes_an_evaluation_summary(racekit_cli, tmp_path, lim
     out = tmp_path / "base"
     env = {"RACEKIT_CACHE": str(limit_cache)}
     result = racekit_cli(
-        "evaluate", "controller=baseline", "track=oval", "vehicle=etk800", "episodes=1", f"out={out}",
-        cwd=tmp_path, env=env,
+        "evaluate", "controller=baseline", "tracker=stanley", "track=oval", "vehicle=etk800", "episodes=1",
+        f"out={out}", cwd=tmp_path, env=env,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["model"] == "baseline" and summary["t_ref_s"] > 0
+    assert summary["controller"] == {"type": "stanley", "line": "t_ref", "speed_scale": 0.8}
     assert 0.0 < summary["completion"] <= 1.0
     assert (out / "trajectories.csv").exists() and (out / "path.png").exists()
