@@ -211,7 +211,10 @@ def solve_limit(
     stats["total_wall_s"] = round(time.perf_counter() - t_start, 3)
     if replay and entry["t_ref_standing_s"] is not None:
         entry.update(replay)
-        entry["t_replay_ratio"] = entry["t_replay_s"] / entry["t_ref_standing_s"]
+        if entry.get("t_replay_s") is not None:
+            entry["t_replay_ratio"] = entry["t_replay_s"] / entry["t_ref_standing_s"]
+        if entry.get("t_replay_flying_s") is not None:
+            entry["t_replay_flying_ratio"] = entry["t_replay_flying_s"] / entry["t_ref_s"]
     if use_cache:
         cache.store(key, entry)
     return entry

@@ -86,12 +86,17 @@ def format_entry(entry: dict[str, Any]) -> str:
         lines.append(
             f"T_ref from rest at the start line (what evaluations compare with): {entry['t_ref_standing_s']:.2f} s"
         )
+    if entry.get("t_replay_flying_s") is not None:
+        lines.append(
+            f"T_replay {entry['t_replay_flying_s']:.2f} s (T_ref's solution replayed in the simulator, flying): "
+            f"{entry['t_replay_flying_ratio']:.3f} x T_ref"
+        )
     if entry.get("t_replay_s") is not None:
         lines.append(
             f"T_replay {entry['t_replay_s']:.2f} s (baseline tracking controller in the simulator, from rest): "
             f"{entry['t_replay_ratio']:.3f} x T_ref from rest"
         )
-    else:
+    elif entry.get("t_replay_flying_s") is None:
         lines.append("T_replay: none yet (racekit evaluate controller=baseline has not completed a lap)")
     for name, check in entry["checks"].items():
         value = check.get("value")

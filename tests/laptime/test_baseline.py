@@ -62,12 +62,15 @@ def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(
     from racekit.envs.core import build_track
     from racekit.laptime import cache, solve_limit
 
-    spec = load_spec(["track=oval", "vehicle=etk800"])
+    # The smallest shipped problem (124 grid points; the oval's 310 take three times as long to solve twice).
+    spec = load_spec(["track=reinvent2018", "vehicle=deepracer"])
     track = build_track(spec)
     entry = solve_limit(track, spec.vehicle, check_mesh=False)
     entry["t_replay_s"] = 1.25 * entry["t_ref_standing_s"]
+    entry["t_replay_flying_s"] = 1.02 * entry["t_ref_s"]
     cache.store(entry["key"], entry)
     again = solve_limit(track, spec.vehicle, check_mesh=True)
     assert "mesh" in again["checks"] and again["stats"]["cache_hit"] is False
-    assert again["t_replay_s"] == entry["t_replay_s"]
+    assert again["t_replay_s"] == entry["t_replay_s"] and again["t_replay_flying_s"] == entry["t_replay_flying_s"]
     assert abs(again["t_replay_ratio"] - again["t_replay_s"] / again["t_ref_standing_s"]) < 1e-12
+    assert abs(again["t_replay_flying_ratio"] - again["t_replay_flying_s"] / again["t_ref_s"]) < 1e-12
