@@ -13,10 +13,12 @@ from racekit.tracks import Track
 
 
 def write_outputs(entry: dict[str, Any], track: Track, out: Path) -> None:
-    """Write the entry (without the bulky line and envelope tables, which go to the CSV), the line as CSV and a
-    figure of the line coloured by speed into ``out``."""
+    """Write the entry (without the bulky line, envelope and replay-plan tables), the line as CSV and a figure of the
+    line coloured by speed into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    small = {k: v for k, v in entry.items() if k not in ("line", "envelope")}
+    small = {k: v for k, v in entry.items() if k not in ("line", "envelope", "replay_plan")}
+    if "replay_plan" in entry:  # its setup and statistics; the plan's arrays stay in the cache
+        small["replay_plan"] = {k: v for k, v in entry["replay_plan"].items() if k != "plan"}
     (out / "limit.json").write_text(json.dumps(small, indent=2))
     line = entry["line"]
     cols = [c for c in ("s", "x", "y", "n", "speed", "t", "steer", "yaw") if c in line]
