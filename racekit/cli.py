@@ -340,14 +340,17 @@ def baseline_command(args: list[str]) -> int:
     from racekit.laptime.replay import REPLAY_ACTION_HZ, replay_lap, replay_plan, standing_driver
 
     options, overrides = _split_options(args, ("episodes", "out", "speed_scale", "tracker"))
-    tracker = options.get("tracker") or "lqr"
-    if tracker not in ("lqr", "stanley"):
-        raise ConfigError(f"tracker={tracker}: must be lqr (the default) or stanley")
+    tracker = options.get("tracker")
+    if tracker not in (None, "lqr", "stanley"):
+        raise ConfigError(f"tracker={tracker}: must be lqr (the default on simple2d) or stanley")
     # Both controllers command a steering angle (action=direct) unless the user names an action space: through the
     # thesis's steering-rate integrator they would chase their own angle one step late (the LQR needs direct).
     if not any(a.startswith("action=") for a in overrides if "=" in a):
         overrides = [*overrides, "action=direct"]
     # And faster than the agents' 5 Hz (a saloon covers 6 m between commands at 30 m/s): the classical reference.
+    # The LQR replay is simple2d's model: on another backend the default is the model-free follower.
+    backend = next((a.split("=", 1)[1] for a in overrides if a.startswith("backend=")), "simple2d")
+    tracker = tracker or ("lqr" if backend == "simple2d" else "stanley")
     if not any(a.startswith("env.action_hz=") for a in overrides):
         hz = REPLAY_ACTION_HZ if tracker == "lqr" else BASELINE_ACTION_HZ
         overrides = [*overrides, f"env.action_hz={hz}"]
@@ -386,6 +389,7 @@ def baseline_command(args: list[str]) -> int:
     if plan is not None:
         summary["controller"]["plan"] = entry["replay_plan"]["setup"]
         setup.update(entry["replay_plan"]["setup"])
+    if plan is not None and spec.backend.type == "simple2d":
         # T_replay, flying: one lap of the plan from its own state at s = 0, against the flying T_ref.
         fly = replay_lap(lap_env(spec), plan)
         entry["t_replay_flying_s"] = fly["lap_time_s"]
@@ -399,11 +403,13 @@ def baseline_command(args: list[str]) -> int:
         entry["t_replay_s"] = lap["best"]
         entry["t_replay_ratio"] = lap["best"] / entry["t_ref_standing_s"]
         summary["t_replay_ratio"] = entry["t_replay_ratio"]
+    else:  # the entry records the latest baseline run, laps or none
+        entry["t_replay_s"] = entry["t_replay_ratio"] = None
     entry["t_replay_setup"] = {**setup, **({"speed_scale": speed_scale} if tracker == "stanley" else {})}
     cache.store(entry["key"], entry)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(format_summary(summary))
-    if plan is not None:
+    if "t_replay_flying_s" in summary:
         fly_text = f"{entry['t_replay_flying_s']:.2f} s" if entry["t_replay_flying_s"] else "not completed"
         ratio = entry["t_replay_flying_ratio"]
         print(

@@ -1,13 +1,13 @@
 """Replaying ``T_ref``'s solution in the simulator: ``T_replay`` and ``T_replay / T_ref``.
 
 The replay drives a plan solved like ``T_ref`` (the same drivable problem, :mod:`racekit.laptime.singletrack`) with
-the tyres' friction scaled by ``mu_scale`` (0.97 by default) and a wider edge margin, so the LQR feedback of
-:class:`~racekit.laptime.tracker.LqrTracker` has grip and road to correct with; the car itself keeps its full
-friction, and ``T_replay`` is compared with the true ``T_ref``.
+both axles' slip angles kept within a share of the tyres' peak and a wider edge margin, so the LQR feedback of
+:class:`~racekit.laptime.tracker.LqrTracker` has grip and road to correct with; the car keeps its full friction, and
+``T_replay`` is compared with the true ``T_ref``.
 
-:func:`replay_laps` drives two laps from rest at the start line through the env: the first is the standing lap
-(compared with ``t_ref_standing_s``, as agents' evaluations are), the second the flying lap (compared with the
-flying ``T_ref``, which is periodic: that is "replaying T_ref's solution").
+:func:`replay_lap` drives one flying lap from the plan's own state at ``s = 0`` (compared with the flying ``T_ref``:
+both periodic, "replaying T_ref's solution"); :func:`standing_driver` is the driver of an evaluation's lap from rest
+(compared with ``t_ref_standing_s``, as agents' laps are). Both need simple2d: the plan is its model's.
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from racekit.laptime.tracker import LaunchThenTrack, LqrTracker, ReplayPlan
 from racekit.tracks import Track
 from racekit.vehicles.params import VehicleParams
 
-# Friction share of the replay plan: 3 % of grip left for the feedback (measured: see docs/laptime.md).
+# Friction share of the replay plan: the car's own (the slip limit leaves the grip reserve; see docs/laptime.md).
 DEFAULT_MU_SCALE = 1.0
-# Edge margin of the replay plan, share of the median road width (T_ref keeps 2 %).
+# Edge margin of the replay plan, share of the median road width (T_ref keeps 2 %; the LQR's errors reach ~6 %).
 DEFAULT_MARGIN_SHARE = 0.08
 # Slip angles of the replay plan within this share of the tyres' peak (the optimum drifts past it).
 DEFAULT_SLIP_SHARE = 0.7

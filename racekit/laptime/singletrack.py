@@ -196,6 +196,7 @@ def solve_single_track(
     total_wall = 0.0
     result: OcpResult | None = None
     history = []
+    changed = 1
     for _ in range(_GEAR_ITERATIONS if gears is None else 1):
         result = _solve_fixed_gears(
             ref, vehicle, env, margin_m, guess, schedule, max_iter, verbose, mu_scale, slip_share
@@ -233,7 +234,6 @@ def _solve_fixed_gears(
     slip_share: float | None = None,
 ) -> OcpResult:
     """One IPOPT solve with the gear at each grid point fixed."""
-    m = vehicle.mass_kg
     steer_max, steer_rate = vehicle.max_steer_rad, math.radians(vehicle.steering.max_rate_deg_s)
     tau_s = lags(vehicle)[0]
     n_pts = len(ref.s)
@@ -305,7 +305,6 @@ def _solve_fixed_gears(
     controls["f_drive"] = xs_v[6] * full
     controls["f_brake"] = xs_v[7] * vehicle.brakes.max_force_n
     controls["f_full"] = full
-    del m
     return OcpResult(
         converged=ok,
         lap_time_s=t_lap if ok else None,
