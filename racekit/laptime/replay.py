@@ -68,8 +68,14 @@ def replay_plan(
     ref = reference_line(track, float(entry["ds_m"]))
     width = float(np.median(np.asarray(track.w_left) + np.asarray(track.w_right)))
     margin = max(margin_share * width, float(entry["margin_m"]))
-    guess = {k: np.asarray(v) for k, v in solution.items()}
-    guess["n"] = np.clip(guess["n"], -ref.w_right + margin, ref.w_left - margin)
+    sol = {k: np.asarray(v) for k, v in solution.items()}
+    # Warm start: T_ref's path and speeds without its drift (the no-slip kinematics of the same lateral
+    # acceleration, as from a point-mass solution). From the drifting solution itself IPOPT needs ~10x the
+    # iterations to pull the slip angles inside the limit (oval/etk800: 727 against 78, to the same lap within 1e-4).
+    guess = {
+        "n": np.clip(sol["n"], -ref.w_right + margin, ref.w_left - margin), "xi": sol["xi"], "v": sol["vx"],
+        "ax": sol["ax"], "ay": sol["vx"] * sol["r"],
+    }  # fmt: skip
     result = solve_single_track(
         ref, vehicle, Envelope.from_vehicle(vehicle), margin, guess, mu_scale=mu_scale, slip_share=slip_share
     )
