@@ -397,6 +397,8 @@ def baseline_command(args: list[str]) -> int:
         entry["t_replay_flying_completion"] = fly["completion"]
         summary["t_replay_flying_s"] = entry["t_replay_flying_s"]
         summary["t_replay_flying_ratio"] = entry["t_replay_flying_ratio"]
+    else:  # the entry records the latest baseline run (its setup below), flying lap or none
+        entry["t_replay_flying_s"] = entry["t_replay_flying_ratio"] = entry["t_replay_flying_completion"] = None
     lap = summary["lap_time_s"]
     if lap is not None and entry.get("t_ref_standing_s"):
         # T_replay from rest: the controller's lap in the evaluation, against T_ref from rest.
