@@ -28,7 +28,7 @@ from racekit.vehicles.params import VehicleParams
 
 # Friction share of the replay plan: the car's own (the slip limit leaves the grip reserve; see docs/laptime.md).
 DEFAULT_MU_SCALE = 1.0
-# Edge margin of the replay plan, share of the median road width (T_ref keeps 2 %; the LQR's errors reach ~6 %).
+# Edge margin of the replay plan, share of the median road width (T_ref keeps 2 %; the LQR strays up to ~7 %).
 DEFAULT_MARGIN_SHARE = 0.08
 # Slip angles of the replay plan within this share of the tyres' peak (the optimum drifts past it).
 DEFAULT_SLIP_SHARE = 0.7
@@ -44,8 +44,8 @@ def replay_plan(
     margin_share: float = DEFAULT_MARGIN_SHARE,
     slip_share: float | None = DEFAULT_SLIP_SHARE,
 ) -> tuple[ReplayPlan | None, dict[str, Any]]:
-    """The plan to replay for a limit entry: solved once (warm-started from ``T_ref``'s solution) and kept in the
-    entry (``entry["replay_plan"]``; the caller stores the entry).
+    """The plan to replay for a limit entry: solved once (warm-started from ``T_ref``'s path and speeds) and kept in
+    the entry (``entry["replay_plan"]``; the caller stores the entry).
 
     Args:
         track: the track.
@@ -53,6 +53,7 @@ def replay_plan(
         entry: the limit entry (:func:`racekit.laptime.solve_limit`) with ``T_ref``'s solution.
         mu_scale: friction share the plan uses.
         margin_share: edge margin of the plan, share of the median road width.
+        slip_share: both axles' slip angles within this share of the tyres' peak slip (None: free).
 
     Returns:
         (the plan, or None where there is no ``T_ref`` solution or the solve did not converge; its statistics).
