@@ -13,10 +13,12 @@ from racekit.tracks import Track
 
 
 def write_outputs(entry: dict[str, Any], track: Track, out: Path) -> None:
-    """Write the entry (without the bulky line and envelope tables, which go to the CSV), the line as CSV and a
-    figure of the line coloured by speed into ``out``."""
+    """Write the entry (without the bulky line, envelope and replay-plan tables), the line as CSV and a figure of the
+    line coloured by speed into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    small = {k: v for k, v in entry.items() if k not in ("line", "envelope")}
+    small = {k: v for k, v in entry.items() if k not in ("line", "envelope", "replay_plan")}
+    if "replay_plan" in entry:  # its setup and statistics; the plan's arrays stay in the cache
+        small["replay_plan"] = {k: v for k, v in entry["replay_plan"].items() if k != "plan"}
     (out / "limit.json").write_text(json.dumps(small, indent=2))
     line = entry["line"]
     cols = [c for c in ("s", "x", "y", "n", "speed", "t", "steer", "yaw") if c in line]
@@ -86,12 +88,17 @@ def format_entry(entry: dict[str, Any]) -> str:
         lines.append(
             f"T_ref from rest at the start line (what evaluations compare with): {entry['t_ref_standing_s']:.2f} s"
         )
+    if entry.get("t_replay_flying_s") is not None:
+        lines.append(
+            f"T_replay {entry['t_replay_flying_s']:.2f} s (T_ref's solution replayed in the simulator, flying): "
+            f"{entry['t_replay_flying_ratio']:.3f} x T_ref"
+        )
     if entry.get("t_replay_s") is not None:
         lines.append(
             f"T_replay {entry['t_replay_s']:.2f} s (baseline tracking controller in the simulator, from rest): "
             f"{entry['t_replay_ratio']:.3f} x T_ref from rest"
         )
-    else:
+    elif entry.get("t_replay_flying_s") is None:
         lines.append("T_replay: none yet (racekit evaluate controller=baseline has not completed a lap)")
     for name, check in entry["checks"].items():
         value = check.get("value")
