@@ -146,17 +146,19 @@ def test_report_over_a_submitit_multirun_with_a_failed_member(tmp_path: Path) ->
 @pytest.mark.slow
 def test_thesis_pipeline_report_sets_the_thesis_tables_beside(tmp_path: Path) -> None:
     run = tmp_path / "run"
+    # The limit on a 3.7 km circuit takes minutes per car to solve, and these tables do not depend on it.
+    no_limit = {"RACEKIT_LIMIT": "off"}
     result = run_racekit(
         "train", "experiment=thesis", "budget.steps=160", "algo.learning_starts=50", "log.progress_bar=false",
-        f"hydra.run.dir={run}", cwd=tmp_path,
+        f"hydra.run.dir={run}", cwd=tmp_path, env=no_limit,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr[-3000:]
     assert json.loads((run / "eval" / "summary.json").read_text())["track"] == "Oschersleben"
-    evaluated = run_racekit("evaluate", str(run), "model=stages", cwd=tmp_path)
+    evaluated = run_racekit("evaluate", str(run), "model=stages", cwd=tmp_path, env=no_limit)
     assert evaluated.returncode == 0, evaluated.stderr[-3000:]
-    cars = run_racekit("evaluate", str(run), "model=stage_6", "vehicle=legran,k_series", cwd=tmp_path)
+    cars = run_racekit("evaluate", str(run), "model=stage_6", "vehicle=legran,k_series", cwd=tmp_path, env=no_limit)
     assert cars.returncode == 0, cars.stderr[-3000:]
-    report = run_racekit("report", str(run), cwd=tmp_path)
+    report = run_racekit("report", str(run), cwd=tmp_path, env=no_limit)
     assert report.returncode == 0, report.stderr[-3000:]
     thesis = thesis_results()
     stages = _csv(run / "report" / "stages.csv")
