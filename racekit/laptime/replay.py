@@ -20,6 +20,7 @@ import numpy as np
 from racekit.context import snapshot
 from racekit.envs.race_env import RaceEnv
 from racekit.laptime.envelope import Envelope
+from racekit.laptime.pointmass import solve_point_mass
 from racekit.laptime.reference import reference_line
 from racekit.laptime.singletrack import solve_single_track
 from racekit.laptime.tracker import LaunchThenTrack, LqrTracker, ReplayPlan
@@ -34,6 +35,10 @@ DEFAULT_MARGIN_SHARE = 0.08
 DEFAULT_SLIP_SHARE = 0.7
 # The replay's action rate, Hz (the agents' default is 5 Hz; simple2d integrates at 100 Hz).
 REPLAY_ACTION_HZ = 50.0
+# IPOPT's cap for the plan warm-started from T_ref: every converged plan measured took <= 289 iterations per gear
+# solve; one that has not converged by then is stuck (budapest/etk800 ran 3,000, 876 s, without), and the point-mass
+# warm start below is cheaper than waiting.
+FIRST_ATTEMPT_MAX_ITER = 600
 
 
 def replay_plan(
@@ -60,7 +65,8 @@ def replay_plan(
     """
     setup = {"mu_scale": mu_scale, "margin_share": margin_share, "slip_share": slip_share}
     kept = entry.get("replay_plan")
-    if kept is not None and kept.get("setup") == setup:
+    # A failure kept from before the point-mass fallback (no "warm_start" in its stats) is solved again.
+    if kept is not None and kept.get("setup") == setup and (kept.get("plan") or "warm_start" in kept["stats"]):
         plan = ReplayPlan.from_dict(kept["plan"]) if kept.get("plan") else None
         return plan, kept["stats"]
     solution = entry.get("line", {}).get("solution")
@@ -70,17 +76,29 @@ def replay_plan(
     width = float(np.median(np.asarray(track.w_left) + np.asarray(track.w_right)))
     margin = max(margin_share * width, float(entry["margin_m"]))
     sol = {k: np.asarray(v) for k, v in solution.items()}
+    env = Envelope.from_vehicle(vehicle)
+    n_guess = np.clip(sol["n"], -ref.w_right + margin, ref.w_left - margin)
     # Warm start: T_ref's path and speeds without its drift (the no-slip kinematics of the same lateral
     # acceleration, as from a point-mass solution). From the drifting solution itself IPOPT needs ~10x the
     # iterations to pull the slip angles inside the limit (oval/etk800: 727 against 78, to the same lap within 1e-4).
-    guess = {
-        "n": np.clip(sol["n"], -ref.w_right + margin, ref.w_left - margin), "xi": sol["xi"], "v": sol["vx"],
-        "ax": sol["ax"], "ay": sol["vx"] * sol["r"],
-    }  # fmt: skip
+    guess = {"n": n_guess, "xi": sol["xi"], "v": sol["vx"], "ax": sol["ax"], "ay": sol["vx"] * sol["r"]}
     result = solve_single_track(
-        ref, vehicle, Envelope.from_vehicle(vehicle), margin, guess, mu_scale=mu_scale, slip_share=slip_share
+        ref, vehicle, env, margin, guess, max_iter=FIRST_ATTEMPT_MAX_ITER, mu_scale=mu_scale, slip_share=slip_share
     )
-    stats = {**result.stats, "lap_s": result.lap_time_s, "margin_m": margin}
+    warm_start = {"from": "t_ref", "status": result.stats["status"], "iterations": result.stats["iterations"]}
+    if not result.converged:
+        # Where that guess is too far from the plan (T_ref's path clipped into the wider margin is not a path the
+        # car can drive there), do what T_ref itself does: a point-mass solve, now inside the plan's own margin
+        # (seconds), then the plan from it (budapest/etk800: 235 iterations instead of 3,000 without converging).
+        pm = solve_point_mass(ref, env, margin, {"n": n_guess, "xi": sol["xi"], "v": sol["vx"]})
+        if pm.converged:
+            first = result
+            result = solve_single_track(
+                ref, vehicle, env, margin, {**pm.states, **pm.controls}, mu_scale=mu_scale, slip_share=slip_share
+            )
+            result.stats["wall_s"] = round(result.stats["wall_s"] + first.stats["wall_s"] + pm.stats["wall_s"], 3)
+            warm_start = {**warm_start, "then": "point_mass", "point_mass_status": pm.stats["status"]}
+    stats = {**result.stats, "lap_s": result.lap_time_s, "margin_m": margin, "warm_start": warm_start}
     plan = None
     if result.converged:
         plan = ReplayPlan(

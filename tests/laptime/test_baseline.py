@@ -74,3 +74,35 @@ def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(
     assert again["t_replay_s"] == entry["t_replay_s"] and again["t_replay_flying_s"] == entry["t_replay_flying_s"]
     assert abs(again["t_replay_ratio"] - again["t_replay_s"] / again["t_ref_standing_s"]) < 1e-12
     assert abs(again["t_replay_flying_ratio"] - again["t_replay_flying_s"] / again["t_ref_s"]) < 1e-12
+
+
+def test_a_replay_plan_that_stalls_is_solved_again_from_a_point_mass_warm_start(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where the plan warm-started from T_ref does not converge within its cap (budapest/etk800 ran IPOPT's 3,000
+    iterations), replay_plan solves a point-mass lap inside the plan's margin and the plan from it: the same plan
+    within 0.5 %, and the stats say which warm start gave it."""
+    from racekit.config import load_spec
+    from racekit.envs.core import build_track
+    from racekit.laptime import replay, solve_limit
+
+    monkeypatch.setenv("RACEKIT_CACHE", str(tmp_path))
+    spec = load_spec(["track=reinvent2018", "vehicle=deepracer"])
+    track = build_track(spec)
+    entry = solve_limit(track, spec.vehicle, check_mesh=False)
+    plan, stats = replay.replay_plan(track, spec.vehicle, dict(entry))
+    assert plan is not None and stats["warm_start"] == {
+        "from": "t_ref", "status": "Solve_Succeeded", "iterations": stats["warm_start"]["iterations"]
+    }  # fmt: skip
+    monkeypatch.setattr(replay, "FIRST_ATTEMPT_MAX_ITER", 2)  # the first attempt cannot converge in 2 iterations
+    stalled = dict(entry)
+    plan_pm, stats_pm = replay.replay_plan(track, spec.vehicle, stalled)
+    assert stats_pm["warm_start"]["status"] == "Maximum_Iterations_Exceeded"
+    assert stats_pm["warm_start"]["then"] == "point_mass" and plan_pm is not None and stats_pm["success"]
+    assert stats_pm["lap_s"] == pytest.approx(stats["lap_s"], rel=5e-3)
+    assert stats_pm["lap_s"] > entry["t_ref_s"]  # the slip limit and the wider margin cost time
+    # A failure kept from before the fallback existed is solved again, not read back.
+    old_failure = {"status": "Maximum_Iterations_Exceeded"}
+    stalled["replay_plan"] = {**stalled["replay_plan"], "plan": None, "stats": old_failure}
+    plan_again, _ = replay.replay_plan(track, spec.vehicle, stalled)
+    assert plan_again is not None
