@@ -113,6 +113,10 @@ def test_thesis_experiment_is_the_thesis() -> None:
     assert (rs.lateral_m, rs.heading_deg) == (2.5, 20.0)
     # the thesis's four penalised ends (eqs. 12-15) at -200, plus `stalled` (simple2d's cars do not creep)
     assert {name: term.params.penalty for name, term in spec.termination.items()} == {
-        "damage": -200.0, "off_road": -200.0, "wrong_way": -200.0, "stalled": -200.0, "timeout": -200.0,
+        "damage": -200.0,
+        "off_road": -200.0,
+        "wrong_way": -200.0,
+        "stalled": -200.0,
+        "timeout": -200.0,
         "lap_done": 0.0,
     }

@@ -71,7 +71,13 @@ def test_evaluate_tables_figures_and_report_of_one_run(tmp_path: Path) -> None:
     run = tmp_path / "run"
     assert run_racekit("train", *QUICK, f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
     result = run_racekit(
-        "evaluate", str(run), "model=stages", "vehicle=etk800,bastion", "episodes=2", "zoom=0.1:0.3", "gif=true",
+        "evaluate",
+        str(run),
+        "model=stages",
+        "vehicle=etk800,bastion",
+        "episodes=2",
+        "zoom=0.1:0.3",
+        "gif=true",
         cwd=tmp_path,
     )
     assert result.returncode == 0, result.stderr[-3000:]
