@@ -22,7 +22,8 @@ test: setup
 	$(BIN)/python -m pytest -q $(ARGS)
 
 lint: setup
-	$(BIN)/ruff check racekit tests plugins
+	$(BIN)/ruff check racekit tests plugins benchmarks
+	$(BIN)/ruff format --check racekit tests plugins benchmarks
 	$(BIN)/mypy racekit
 
 clean:
