@@ -26,6 +26,9 @@ from scipy.ndimage import gaussian_filter1d
 from racekit.envs.race_env import RaceEnv
 from racekit.laptime.envelope import GRAVITY, drive_force
 
+# The steepest course, against the line's tangent, at which the follower steers back to its line, rad.
+MAX_APPROACH_RAD = math.pi / 4
+
 
 def vehicle_wheelbase(env: RaceEnv) -> float:
     """The wheelbase of the env's car, m."""
@@ -263,10 +266,17 @@ class LineFollower:
         ``2 zeta omega L / u`` on the course error and ``omega^2 L / u^2`` on ``e`` place its poles at the bandwidth
         ``omega`` with damping ``zeta`` whatever the speed. Fixed gains (Stanley's ``atan(k e / u)`` and a unit course
         gain) put the poles at ``sqrt(k u / L)`` and ``u / L``: 10 rad/s for a saloon at 30 m/s, beyond what the
-        steering lag and the action period leave stable, and the car weaves into a spin."""
+        steering lag and the action period leave stable, and the car weaves into a spin.
+
+        Written as a course to hold, ``heading_error = omega e / (2 zeta u)``, the cross-track term is capped at an
+        approach of :data:`MAX_APPROACH_RAD` to the line: far from it at a few m/s (a DeepRacer car launched at the
+        centre of the 12 m oval with its line 5 m away) the linear term asked for full lock whatever the course, and
+        the car circled on the spot; near the line the cap never binds (a saloon at 30 m/s would have to be 12 m off
+        it)."""
         u_eff = max(u, self.feedback_min_speed)
         w, z, wb = self.bandwidth, self.damping, self.wheelbase
-        return -2.0 * z * w * wb / u_eff * heading_error + w * w * wb / (u_eff * u_eff) * e
+        course = min(max(w * e / (2.0 * z * u_eff), -MAX_APPROACH_RAD), MAX_APPROACH_RAD)
+        return -2.0 * z * w * wb / u_eff * (heading_error - course)
 
     def _yaw_damping(self, u: float) -> float:
         """Steering per rad/s of yaw rate above the line's: ``yaw_rate_gain L / u`` (dimensionless: the kinematic angle

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from racekit.cli import main
+from racekit.config import load_spec
+from racekit.envs.core import build_track
 
 
 @pytest.fixture()
@@ -106,3 +110,33 @@ def test_a_replay_plan_that_stalls_is_solved_again_from_a_point_mass_warm_start(
     stalled["replay_plan"] = {**stalled["replay_plan"], "plan": None, "stats": old_failure}
     plan_again, _ = replay.replay_plan(track, spec.vehicle, stalled)
     assert plan_again is not None
+
+
+def test_the_follower_steers_back_to_a_distant_line_at_a_capped_course() -> None:
+    """A DeepRacer car at rest at the centre of the 12 m oval with its line 4 m to the left: the cross-track term
+    is capped at a 45 degree course, so the car drives onto the line (it used to ask for full lock at 1.6 m/s and
+    circle on the spot for the whole episode)."""
+    from racekit.evaluation import lap_env
+    from racekit.laptime.baseline import MAX_APPROACH_RAD, LineFollower
+
+    spec = load_spec(["track=oval", "vehicle=deepracer", "action=direct", "env.action_hz=50"])
+    env = lap_env(spec)
+    centre = np.asarray(build_track(spec).centre)
+    tangent = np.gradient(centre, axis=0)
+    left = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1) / np.linalg.norm(tangent, axis=1)[:, None]
+    line_xy = centre + 4.0 * left
+    line = {"x": line_xy[:, 0], "y": line_xy[:, 1], "speed": np.full(len(centre), 2.0)}
+    follower = LineFollower(env, line, edge_margin=0.0)
+    env.reset(seed=0)
+    courses = []
+    for _ in range(600):  # 12 s
+        st = env.core.backend.state
+        courses.append(math.atan2(float(st.vy[0]), float(st.vx[0])) + float(st.yaw[0]))
+        env.step(follower(np.zeros(1)))
+    st = env.core.backend.state
+    i = int(np.argmin(np.hypot(line_xy[:, 0] - st.x[0], line_xy[:, 1] - st.y[0])))
+    offset = abs(float(np.dot(np.array([st.x[0], st.y[0]]) - line_xy[i], left[i])))  # across the line
+    assert offset < 0.2 and 1.8 < float(st.vx[0]) < 2.2
+    # The course against the (straight) line never steeper than the cap plus the overshoot of the lags.
+    start_heading = math.atan2(tangent[0, 1], tangent[0, 0])
+    assert max(abs(math.remainder(c - start_heading, math.tau)) for c in courses) < MAX_APPROACH_RAD + 0.15
