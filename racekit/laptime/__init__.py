@@ -28,6 +28,10 @@ __all__ = ["Envelope", "SolverError", "cached_limit", "default_margin", "solve_l
 
 # The checks every solve reports (laptime.md, step 7).
 QSS_TOLERANCE = 0.03
+# T_pm < T_ref up to this share: a car at its governor the whole lap (a DeepRacer or the MIT racecar on the oval)
+# drives the shortest path at v_max in both problems, and their two discretisations of the path's length differ by
+# 1e-5 to 3e-5 of it.
+PM_TOLERANCE = 1e-4
 MESH_TOLERANCE = 0.002
 
 
@@ -116,6 +120,9 @@ def solve_limit(
     if use_cache:
         hit = cache.load(key)
         if hit is not None and hit.get("max_iter") == max_iter and (not check_mesh or "mesh" in hit["checks"]):
+            if hit.get("qss_version", "1") != cache.QSS_VERSION:  # only the cheap level changed: redo it alone
+                hit = _recompute_qss(hit, track, vehicle, ds, margin_m, envelope)
+                cache.store(key, hit)
             hit["stats"]["cache_hit"] = True
             return hit
         if hit is not None:  # recomputed (e.g. now with the mesh check): a baseline lap on the same key still holds
@@ -124,27 +131,19 @@ def solve_limit(
     env = envelope if envelope is not None else Envelope.from_vehicle(vehicle)
     ref = reference_line(track, ds)
     stats: dict[str, Any] = {"cache_hit": False}
-    t0 = time.perf_counter()
-    v_centre = speed_profile(ref.kappa, ref.ds, env)
-    # Minimum curvature, re-centred three times (the second difference is the curvature only for small shifts), and
-    # a few lines blended towards the shortest path: the fastest under QSS is T_qss's line.
-    best: tuple[float, float, np.ndarray, Reference, np.ndarray] | None = None
-    for weight in length_weights(ref):
-        alpha_w, line_w = min_curvature_line(ref, margin_m, ds, weight, track=track)
-        v_w = speed_profile(line_w.kappa, line_w.ds, env)
-        t_w = lap_time(v_w, line_w.ds)
-        if best is None or t_w < best[0]:
-            best = (t_w, weight, alpha_w, line_w, v_w)
-    assert best is not None
-    _, length_weight, alpha, line, v_line = best
-    v_stand = speed_profile(line.kappa, line.ds, env, standing_start=True)
-    t_qss = lap_time(v_line, line.ds)
-    standing_loss = lap_time(v_stand, line.ds, closed=False) - t_qss + launch_lag(vehicle, env)
-    stats["qss"] = {"wall_s": round(time.perf_counter() - t0, 3), "points": len(ref.s), "length_weight": length_weight}
+    level = qss_level(track, ref, env, ds, margin_m)
+    stats["qss"] = level["stats"]
+    alpha, grip_line, v_grip = level["grip"]
+    v_stand = speed_profile(grip_line.kappa, grip_line.ds, env, standing_start=True, cornering_drag=False)
+    standing_loss = lap_time(v_stand, grip_line.ds, closed=False) - lap_time(v_grip, grip_line.ds)
+    standing_loss += launch_lag(vehicle, env)
+    t_qss, line, v_line = level["t_qss_s"], level["line"], level["v_line"]
+    # The point-mass problem sees the envelope without the cornering drag: its warm start is that envelope's
+    # fastest line and profile (the same as before the drag, so T_pm and T_ref, warm-started from it, stay).
     guess = {
         "n": alpha,
         "xi": np.arctan(np.gradient(alpha, ref.s[1])),
-        "v": _interp_periodic(line, ref, v_line),
+        "v": _interp_periodic(grip_line, ref, v_grip),
     }
     pm = solve_point_mass(ref, env, margin_m, guess, max_iter=max_iter, verbose=verbose)
     stats["pm"] = pm.stats
@@ -160,8 +159,8 @@ def solve_limit(
         stats["ref"] = {"status": "not attempted: the point-mass solve did not converge", "success": False}
     checks: dict[str, Any] = {}
     if t_ref is not None and pm.lap_time_s is not None:
-        checks["pm_below_ref"] = {"value": pm.lap_time_s / t_ref, "ok": pm.lap_time_s < t_ref}
-        checks["qss_within_3pct"] = {"value": t_qss / t_ref - 1.0, "ok": abs(t_qss / t_ref - 1.0) <= QSS_TOLERANCE}
+        checks["pm_below_ref"] = _pm_check(pm.lap_time_s, t_ref)
+        checks["qss_within_3pct"] = _qss_check(t_qss, t_ref)
     if check_mesh and st is not None and st.converged and t_ref is not None:
         fine = reference_line(track, ds / 2.0)
         warm = {k: _interp_periodic(ref, fine, v) for k, v in {**st.states, **st.controls}.items()}
@@ -182,10 +181,11 @@ def solve_limit(
         "vehicle": vehicle.name,
         "key": key,
         "solver_version": cache.SOLVER_VERSION,
+        "qss_version": cache.QSS_VERSION,
         "ds_m": ds,
         "margin_m": margin_m,
         "max_iter": max_iter,
-        "t_centre_qss_s": lap_time(v_centre, ref.ds),
+        "t_centre_qss_s": level["t_centre_qss_s"],
         "t_qss_s": t_qss,
         "t_pm_s": pm.lap_time_s,
         "t_ref_s": t_ref,
@@ -218,6 +218,97 @@ def solve_limit(
     if use_cache:
         cache.store(key, entry)
     return entry
+
+
+def qss_level(track: Track, ref: Reference, env: Envelope, ds: float, margin_m: float) -> dict[str, Any]:
+    """The cheap level: ``T_qss`` on the fastest of the minimum-curvature lines, and the centre line's QSS lap.
+
+    Minimum curvature, re-centred three times (the second difference is the curvature only for small shifts), and
+    lines blended towards the shortest path: the fastest under QSS (with the cornering drag) is ``T_qss``'s line.
+    The fastest of the first four without the drag (the envelope the point-mass problem sees; QSS version 1's
+    ``T_qss`` line) is kept too, as the point-mass problem's warm start.
+
+    Args:
+        track: the track (its edges: the lines' widths are measured to them).
+        ref: the reference line.
+        env: the car's envelope.
+        ds: grid step, m.
+        margin_m: edge margin, m.
+
+    Returns:
+        ``t_qss_s``, ``t_centre_qss_s``, ``line`` and ``v_line`` (``T_qss``'s line and speeds), ``grip``
+        (``(alpha, line, speeds)`` of the fastest line without the cornering drag; ``alpha``: its offsets on
+        ``ref``) and ``stats`` (``stats.qss`` of the entry).
+    """
+    t0 = time.perf_counter()
+    v_centre = speed_profile(ref.kappa, ref.ds, env)
+    best: tuple[float, float, Reference, np.ndarray] | None = None
+    grip: tuple[float, np.ndarray, Reference, np.ndarray] | None = None
+    warm_weights = length_weights(ref)  # the point-mass warm start's scan (QSS version 1's), kept as it was
+    for weight in length_weights(ref, towards_shortest=True):
+        alpha_w, line_w = min_curvature_line(ref, margin_m, ds, weight, track=track)
+        v_w = speed_profile(line_w.kappa, line_w.ds, env)
+        t_w = lap_time(v_w, line_w.ds)
+        if best is None or t_w < best[0]:
+            best = (t_w, weight, line_w, v_w)
+        if weight in warm_weights:
+            v_g = speed_profile(line_w.kappa, line_w.ds, env, cornering_drag=False)
+            t_g = lap_time(v_g, line_w.ds)
+            if grip is None or t_g < grip[0]:
+                grip = (t_g, alpha_w, line_w, v_g)
+    assert best is not None and grip is not None
+    t_qss, length_weight, line, v_line = best
+    stats = {
+        "wall_s": round(time.perf_counter() - t0, 3),
+        "points": len(ref.s),
+        "length_weight": length_weight,
+        "qss_version": cache.QSS_VERSION,
+        # QSS version 1's T_qss (no cornering drag, the first four lines): what this version changed.
+        "t_qss_v1_s": grip[0],
+    }
+    return {
+        "t_qss_s": t_qss, "t_centre_qss_s": lap_time(v_centre, ref.ds), "line": line, "v_line": v_line,
+        "grip": grip[1:], "stats": stats,
+    }  # fmt: skip
+
+
+def _pm_check(t_pm: float, t_ref: float) -> dict[str, Any]:
+    return {"value": t_pm / t_ref, "ok": t_pm < t_ref * (1.0 + PM_TOLERANCE)}
+
+
+def _qss_check(t_qss: float, t_ref: float) -> dict[str, Any]:
+    return {"value": t_qss / t_ref - 1.0, "ok": abs(t_qss / t_ref - 1.0) <= QSS_TOLERANCE}
+
+
+def _recompute_qss(
+    entry: dict[str, Any],
+    track: Track,
+    vehicle: VehicleParams,
+    ds: float,
+    margin_m: float,
+    envelope: Envelope | None,
+) -> dict[str, Any]:
+    """A cached entry with its QSS level computed again (``t_qss_s``, ``t_centre_qss_s``, ``stats.qss``, the
+    checks; the line where it is the QSS's), everything else kept: the QSS's own version changed, not the solvers'
+    (``T_pm``, ``T_ref`` and the standing-start loss, from the envelope without the cornering drag, stay)."""
+    env = envelope if envelope is not None else Envelope.from_vehicle(vehicle)
+    ref = reference_line(track, ds)
+    level = qss_level(track, ref, env, ds, margin_m)
+    old = {"t_qss_s": entry.get("t_qss_s"), "qss_version": entry.get("qss_version", "1")}
+    out = dict(entry)
+    out["t_qss_s"], out["t_centre_qss_s"] = level["t_qss_s"], level["t_centre_qss_s"]
+    out["qss_version"] = cache.QSS_VERSION
+    out["stats"] = {**entry["stats"], "qss": {**level["stats"], "recomputed_from": old}}
+    checks = dict(entry.get("checks", {}))
+    if out.get("t_ref_s") is not None and "qss_within_3pct" in checks:
+        checks["qss_within_3pct"] = _qss_check(level["t_qss_s"], out["t_ref_s"])
+    if out.get("t_ref_s") is not None and out.get("t_pm_s") is not None and "pm_below_ref" in checks:
+        checks["pm_below_ref"] = _pm_check(out["t_pm_s"], out["t_ref_s"])  # its tolerance came with version 2
+    out["checks"] = checks
+    out["checks_ok"] = bool(checks) and all(c["ok"] for c in checks.values())
+    if entry.get("line", {}).get("source") == "qss":
+        out["line"] = _line(ref, None, level["line"], level["v_line"])
+    return out
 
 
 def _line(ref: Reference, st: Any, qss_line: Reference, v_qss: np.ndarray) -> dict[str, list[float]]:

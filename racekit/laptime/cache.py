@@ -20,6 +20,10 @@ from racekit.vehicles.params import VehicleParams
 
 # Bump when a change to the method changes the numbers: old entries are then ignored.
 SOLVER_VERSION = "3"
+# The QSS level's own version (``T_qss``, stored in the entry as ``qss_version``; absent: "1"). Bumping it does not
+# drop the entries: a hit with another QSS version has its cheap level computed again and is rewritten in place,
+# so the solvers' numbers (hours of IPOPT on the full-size circuits) are kept. 2: the cornering drag.
+QSS_VERSION = "2"
 
 
 def cache_dir() -> Path:

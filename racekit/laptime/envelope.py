@@ -36,6 +36,10 @@ class Envelope:
             on the net accelerations (fine for an identified envelope; a little conservative).
         ax_grip: (K,) optional tyre-limited drive acceleration (traction of the driven axles), gross, m/s^2.
         ay_grip: (K,) optional pure lateral tyre limit (no drive force held), m/s^2.
+        slip_sin: (J,) optional ``sin`` of the tyres' slip angle in steady cornering at the lateral utilisation
+            ``np.linspace(0, 1, J)`` of ``ay_grip`` (see :func:`cornering_slip`): the cornering drag
+            :meth:`cornering_drag` reads. Without it the envelope has no cornering drag (an identified one: its
+            ``ax_max`` was measured on a straight).
     """
 
     speeds_mps: np.ndarray
@@ -47,6 +51,7 @@ class Envelope:
     resist: np.ndarray | None = None
     ax_grip: np.ndarray | None = None
     ay_grip: np.ndarray | None = None
+    slip_sin: np.ndarray | None = None
 
     def tyre_tables(self) -> dict[str, np.ndarray]:
         """The tables the ellipse acts on, gross of resistance: ``resist``, ``drive`` (what the engine gives,
@@ -82,6 +87,27 @@ class Envelope:
         # Above the top speed (net drive < 0 on a straight) the shortfall is not tyre force: keep it whole.
         upper = np.where(drive - res > 0.0, upper, np.minimum(upper, drive - res))
         return -brake * share - res, upper
+
+    def cornering_drag(self, v: np.ndarray | float, ay: np.ndarray | float) -> np.ndarray:
+        """Deceleration by the tyres' slip in steady cornering at speed ``v`` and lateral acceleration ``ay``, m/s^2
+        (>= 0; 0 without ``slip_sin``).
+
+        A tyre at slip angle ``alpha`` carries its lateral force ``F_y`` at right angles to the wheel, not to its
+        path: the wheel slides sideways at ``V sin(alpha)``, and the power ``F_y V sin(alpha)`` is lost. Over both
+        axles that is a drag ``sum F_y sin(alpha) = m a_y sin(alpha)``: in steady cornering simple2d's yaw balance
+        (``F_yf l_f = F_yr l_r``) loads each axle in proportion to its static load, so both run at the same
+        utilisation ``a_y / a_y,grip`` and, with one tyre curve, at the same slip angle. This is the
+        ``- F_yf sin(delta) + m v_y r`` of the single-track model's forward balance, which the ellipse on
+        accelerations leaves out; near the limit it is large (13 t bus at 0.9 of its grip: ~11 kN, against
+        2.5 kN of drag and rolling resistance and a 7.8 kN engine).
+        """
+        if self.slip_sin is None:
+            return np.zeros_like(np.asarray(ay, dtype=np.float64) * np.asarray(v, dtype=np.float64))
+        table = self.ay_grip if self.ay_grip is not None else self.ay_max  # tyre_tables()'s grip_y
+        grip_y = np.interp(np.asarray(v, dtype=np.float64), self.speeds_mps, table)
+        ay_abs = np.abs(np.asarray(ay, dtype=np.float64))
+        share = np.clip(ay_abs / np.maximum(grip_y, 1e-9), 0.0, 1.0)
+        return ay_abs * np.interp(share, np.linspace(0.0, 1.0, len(self.slip_sin)), self.slip_sin)
 
     def v_lateral(self, kappa: np.ndarray) -> np.ndarray:
         """Highest steady speed on curvature ``kappa`` (1/m): ``v = sqrt(a_y,max(v) / |kappa|)``, capped at
@@ -145,8 +171,32 @@ class Envelope:
         grip_y = np.array([_ay_grip(vehicle, float(v)) for v in speeds])
         return cls(
             speeds, ay, ax_hi, ax_lo, 0.999 * v_max, source=f"simple2d:{vehicle.name}", resist=res, ax_grip=grip_x,
-            ay_grip=grip_y,
+            ay_grip=grip_y, slip_sin=cornering_slip(vehicle),
         )  # fmt: skip
+
+
+def magic_formula(vehicle: VehicleParams, alpha: np.ndarray | float) -> np.ndarray:
+    """simple2d's lateral tyre curve: the share of ``mu F_z`` an axle gives at slip angle ``alpha`` (rad)."""
+    ty = vehicle.tyres
+    ba = ty.stiffness_b * np.asarray(alpha, dtype=np.float64)
+    return np.asarray(np.sin(ty.shape_c * np.arctan(ba - ty.curvature_e * (ba - np.arctan(ba)))))
+
+
+def cornering_slip(vehicle: VehicleParams, n: int = 101) -> np.ndarray:
+    """(n,) ``sin`` of the slip angle at which simple2d's tyre curve gives the shares ``np.linspace(0, 1, n)`` of
+    ``mu F_z``: the curve inverted on its rising part, up to its peak; a share the curve never reaches (past its
+    peak, which is below 1 for ``C < 1``) takes the slip of the peak (1.5 rad at most).
+
+    Args:
+        vehicle: the car (its tyres).
+        n: table size.
+    """
+    alpha = np.linspace(0.0, 1.5, 30001)
+    force = magic_formula(vehicle, alpha)
+    top = int(np.argmax(force))  # the peak; the curve rises monotonically below it
+    share = np.linspace(0.0, 1.0, n)
+    slip = np.interp(share, force[: top + 1], alpha[: top + 1])
+    return np.asarray(np.sin(slip))
 
 
 def _loads(vehicle: VehicleParams, v: float, ax: float) -> tuple[float, float, float]:

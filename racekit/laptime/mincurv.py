@@ -105,10 +105,18 @@ def min_curvature_line(
     return np.clip(alpha, lo, hi), current
 
 
-def length_weights(ref: Reference) -> list[float]:
+def length_weights(ref: Reference, towards_shortest: bool = False) -> list[float]:
     """Weights of the path-length term to try: 0 (pure minimum curvature) and a few around where the two terms
     balance (``|D2 p|^2 ~ kappa^2 ds^4`` against ``|D1 p|^2 ~ ds^2``). A car that spends much of the lap at its top
-    speed (a DeepRacer) gains from a shorter line than the roundest one."""
+    speed (a DeepRacer) gains from a shorter line than the roundest one.
+
+    Args:
+        ref: the reference line.
+        towards_shortest: also 3 to 1000 times the balance, up to the shortest path: a car at its governor the
+            whole lap (a DeepRacer or the F1TENTH car on the 777 m oval) drives the shortest path, 4 % shorter than
+            the roundest line there.
+    """
     step = ref.length / len(ref.s)
     balance = float(np.mean(ref.kappa**2)) * step**2
-    return [0.0, *(balance * f for f in (0.1, 0.3, 1.0))]
+    factors = (0.1, 0.3, 1.0, 3.0, 10.0, 100.0, 1000.0) if towards_shortest else (0.1, 0.3, 1.0)
+    return [0.0, *(balance * f for f in factors)]

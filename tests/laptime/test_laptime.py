@@ -85,7 +85,8 @@ def test_qss_on_a_circle_is_sqrt_ay_r(oval_spec):
     env = Envelope.from_vehicle(oval_spec.vehicle)
     ref = reference_line(circle, 2.0, smooth_m=0.0)
     assert np.allclose(ref.kappa, 1.0 / radius, rtol=1e-4)
-    v = speed_profile(ref.kappa, ref.ds, env)
+    # The ellipse alone holds the lateral limit (with the cornering drag this engine cannot: test_cornering_drag.py).
+    v = speed_profile(ref.kappa, ref.ds, env, cornering_drag=False)
     ay = np.interp(v, env.speeds_mps, env.ay_max)
     assert np.allclose(v**2 * ref.kappa, ay, rtol=1e-6)
     assert v[0] == pytest.approx(math.sqrt(oval_spec.vehicle.tyres.mu * GRAVITY * radius), rel=0.01)
