@@ -98,8 +98,8 @@ class Envelope:
         (``F_yf l_f = F_yr l_r``) loads each axle in proportion to its static load, so both run at the same
         utilisation ``a_y / a_y,grip`` and, with one tyre curve, at the same slip angle. This is the
         ``- F_yf sin(delta) + m v_y r`` of the single-track model's forward balance, which the ellipse on
-        accelerations leaves out; near the limit it is large (13 t bus at 0.9 of its grip: ~11 kN, against
-        2.5 kN of drag and rolling resistance and a 7.8 kN engine).
+        accelerations leaves out; near the limit it is large (the 13 t bus at 0.85 of its grip on a 60 m radius:
+        11 kN, against 2.4 kN of drag and rolling resistance and the 7.8 kN its engine gives in fifth gear).
         """
         if self.slip_sin is None:
             return np.zeros_like(np.asarray(ay, dtype=np.float64) * np.asarray(v, dtype=np.float64))
