@@ -44,8 +44,29 @@ def _checks(entry: dict[str, Any]) -> str:
     return text + (f" (ds/2: {100 * mesh:+.3f} %)" if mesh is not None else " ¹")
 
 
-def markdown_table(entries: list[dict[str, Any]]) -> str:
-    """The README's table of the given entries, longest track first."""
+def config_names() -> dict[str, str]:
+    """Track file name (an entry's ``track``) -> the config group option that loads it (``reinvent_base`` ->
+    ``reinvent2018``)."""
+    from pathlib import Path
+
+    import racekit
+
+    names = {}
+    for path in sorted((Path(racekit.__file__).parent / "conf" / "track").glob("*.yaml")):
+        if path.stem in ("file", "generated"):
+            continue
+        names[build_track(load_spec([f"track={path.stem}"])).name] = path.stem
+    return names
+
+
+def markdown_table(entries: list[dict[str, Any]], names: dict[str, str] | None = None) -> str:
+    """The README's table of the given entries, longest track first.
+
+    Args:
+        entries: limit entries.
+        names: track file name -> config name (default: the names as the entries have them).
+    """
+    names = names or {}
     head = (
         "| track | vehicle | length | ds | points | T_qss | T_pm | T_ref | QSS solve | T_pm solve | T_ref solve "
         "(gear solves) | total | checks | replay flying / T_ref |\n|" + "---|" * 14
@@ -54,7 +75,8 @@ def markdown_table(entries: list[dict[str, Any]]) -> str:
     for e in sorted(entries, key=lambda e: (-e["track_length_m"], e["vehicle"])):
         r = bench_row(e)
         lines.append(
-            f"| {r['track']} | {r['vehicle']} | {r['length_m']:.0f} m | {r['ds_m']:.3g} m | {r['points']} | "
+            f"| {names.get(r['track'], r['track'])} | {r['vehicle']} | {r['length_m']:.0f} m | {r['ds_m']:.3g} m | "
+            f"{r['points']} | "
             f"{_fmt(r['t_qss_s'])} | {_fmt(r['t_pm_s'])} | {_fmt(r['t_ref_s'])} | {r['qss_wall_s']:.1f} s | "
             f"{_fmt(r['pm_wall_s'], 1)} s | {_fmt(r['ref_wall_s'], 1)} s ({r['gear_solves']}) | "
             f"{r['total_wall_s']:.0f} s | {_checks(e)} | {_fmt(r['replay_flying_ratio'], 3)} |"
@@ -74,7 +96,7 @@ def cached_entries() -> list[dict[str, Any]]:
 
 def main(args: list[str]) -> None:
     if "--table" in args:
-        print(markdown_table(cached_entries()))
+        print(markdown_table(cached_entries(), config_names()))
         return
     mesh = "--no-mesh" not in args
     for pair in (a for a in args if not a.startswith("--")):
