@@ -19,7 +19,7 @@ from racekit.laptime.envelope import Envelope
 from racekit.laptime.mincurv import SolverError, length_weights, min_curvature_line
 from racekit.laptime.pointmass import solve_point_mass
 from racekit.laptime.qss import lap_time, speed_profile
-from racekit.laptime.reference import Reference, default_ds, reference_line
+from racekit.laptime.reference import Reference, default_ds, reference_line, resample
 from racekit.laptime.singletrack import solve_single_track
 from racekit.tracks import Track
 from racekit.vehicles.params import VehicleParams
@@ -69,11 +69,6 @@ def launch_lag(vehicle: VehicleParams, env: Envelope) -> float:
         return tau
     t_c = -tau * math.log(1.0 - c)
     return tau + t_c * (1.0 - 1.0 / c)
-
-
-def _interp_periodic(ref_from: Reference, ref_to: Reference, values: np.ndarray) -> np.ndarray:
-    s = ref_to.s * ref_from.length / ref_to.length
-    return np.interp(s, ref_from.s, values, period=ref_from.length)
 
 
 def solve_limit(
@@ -143,7 +138,7 @@ def solve_limit(
     guess = {
         "n": alpha,
         "xi": np.arctan(np.gradient(alpha, ref.s[1])),
-        "v": _interp_periodic(grip_line, ref, v_grip),
+        "v": resample(grip_line, ref, v_grip),
     }
     pm = solve_point_mass(ref, env, margin_m, guess, max_iter=max_iter, verbose=verbose)
     stats["pm"] = pm.stats
@@ -163,7 +158,7 @@ def solve_limit(
         checks["qss_within_3pct"] = _qss_check(t_qss, t_ref)
     if check_mesh and st is not None and st.converged and t_ref is not None:
         fine = reference_line(track, ds / 2.0)
-        warm = {k: _interp_periodic(ref, fine, v) for k, v in {**st.states, **st.controls}.items()}
+        warm = {k: resample(ref, fine, v) for k, v in {**st.states, **st.controls}.items()}
         st_fine = solve_single_track(fine, vehicle, env, margin_m, warm, max_iter, verbose)
         stats["ref_half_ds"] = st_fine.stats
         if st_fine.lap_time_s is not None:

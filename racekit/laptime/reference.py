@@ -112,6 +112,13 @@ def measured(track: Track, xy: np.ndarray, heading: np.ndarray, kappa: np.ndarra
     )  # fmt: skip
 
 
+def resample(ref_from: Reference, ref_to: Reference, values: np.ndarray) -> np.ndarray:
+    """Values on ``ref_from``'s grid at ``ref_to``'s points, linear and periodic, by share of the lap (the two lines
+    are the same track's at different grid steps, so their lengths differ by the discretisation only)."""
+    s = ref_to.s * ref_from.length / ref_to.length
+    return np.interp(s, ref_from.s, values, period=ref_from.length)
+
+
 def default_ds(track: Track, wheelbase_m: float) -> float:
     """The grid step for a track: ``min(2.5 m, R_min / 4)``, scaled down with the car (a tenth of the wheelbase
     at least 10 times over: 2.5 m for a 3 m saloon, ~0.03 m for a 1/18 car), never below 1 cm.

@@ -20,8 +20,8 @@ import numpy as np
 from racekit.context import snapshot
 from racekit.envs.race_env import RaceEnv
 from racekit.laptime.envelope import Envelope
-from racekit.laptime.pointmass import solve_point_mass
-from racekit.laptime.reference import reference_line
+from racekit.laptime.pointmass import OcpResult, solve_point_mass
+from racekit.laptime.reference import Reference, reference_line, resample
 from racekit.laptime.singletrack import solve_single_track
 from racekit.laptime.tracker import LaunchThenTrack, LqrTracker, ReplayPlan
 from racekit.tracks import Track
@@ -39,6 +39,10 @@ REPLAY_ACTION_HZ = 50.0
 # solve; one that has not converged by then is stuck (budapest/etk800 ran 3,000, 876 s, without), and the point-mass
 # warm start below is cheaper than waiting.
 FIRST_ATTEMPT_MAX_ITER = 600
+
+
+def _tried_coarse(stats: dict[str, Any]) -> bool:
+    return stats.get("warm_start", {}).get("then") == "coarse_grid"
 
 
 def replay_plan(
@@ -65,8 +69,8 @@ def replay_plan(
     """
     setup = {"mu_scale": mu_scale, "margin_share": margin_share, "slip_share": slip_share}
     kept = entry.get("replay_plan")
-    # A failure kept from before the point-mass fallback (no "warm_start" in its stats) is solved again.
-    if kept is not None and kept.get("setup") == setup and (kept.get("plan") or "warm_start" in kept["stats"]):
+    # A failure kept from before the coarse-grid fallback is solved again.
+    if kept is not None and kept.get("setup") == setup and (kept.get("plan") or _tried_coarse(kept["stats"])):
         plan = ReplayPlan.from_dict(kept["plan"]) if kept.get("plan") else None
         return plan, kept["stats"]
     solution = entry.get("line", {}).get("solution")
@@ -85,19 +89,22 @@ def replay_plan(
     result = solve_single_track(
         ref, vehicle, env, margin, guess, max_iter=FIRST_ATTEMPT_MAX_ITER, mu_scale=mu_scale, slip_share=slip_share
     )
-    warm_start = {"from": "t_ref", "status": result.stats["status"], "iterations": result.stats["iterations"]}
+    warm_start: dict[str, Any] = {
+        "from": "t_ref", "status": result.stats["status"], "iterations": result.stats["iterations"]
+    }  # fmt: skip
     if not result.converged:
         # Where that guess is too far from the plan (T_ref's path clipped into the wider margin is not a path the
-        # car can drive there), do what T_ref itself does: a point-mass solve, now inside the plan's own margin
-        # (seconds), then the plan from it (budapest/etk800: 235 iterations instead of 3,000 without converging).
-        pm = solve_point_mass(ref, env, margin, {"n": n_guess, "xi": sol["xi"], "v": sol["vx"]})
-        if pm.converged:
-            first = result
-            result = solve_single_track(
-                ref, vehicle, env, margin, {**pm.states, **pm.controls}, mu_scale=mu_scale, slip_share=slip_share
-            )
-            result.stats["wall_s"] = round(result.stats["wall_s"] + first.stats["wall_s"] + pm.stats["wall_s"], 3)
-            warm_start = {**warm_start, "then": "point_mass", "point_mass_status": pm.stats["status"]}
+        # car can drive there), start over on a grid twice as coarse, as T_ref itself starts: a point-mass lap
+        # inside the plan's own margin, the plan from it, then the plan on the full grid from that. From the
+        # point-mass lap on the full grid IPOPT wandered for 3,000 iterations on shanghai/etk800 (3,251 s); the
+        # coarse route took 39 + 59 iterations (228 + 296 s).
+        first = result
+        result, coarse_stats = _plan_from_coarse_grid(
+            track, vehicle, env, ref, margin, float(entry["ds_m"]), {"n": n_guess, "xi": sol["xi"], "v": sol["vx"]},
+            mu_scale, slip_share,
+        )  # fmt: skip
+        result.stats["wall_s"] = round(result.stats["wall_s"] + first.stats["wall_s"], 3)
+        warm_start = {**warm_start, "then": "coarse_grid", **coarse_stats}
     stats = {**result.stats, "lap_s": result.lap_time_s, "margin_m": margin, "warm_start": warm_start}
     plan = None
     if result.converged:
@@ -107,6 +114,47 @@ def replay_plan(
         )  # fmt: skip
     entry["replay_plan"] = {"setup": setup, "stats": stats, "plan": plan.to_dict() if plan is not None else None}
     return plan, stats
+
+
+def _plan_from_coarse_grid(
+    track: Track,
+    vehicle: VehicleParams,
+    env: Envelope,
+    ref: Reference,
+    margin: float,
+    ds: float,
+    path: dict[str, np.ndarray],
+    mu_scale: float,
+    slip_share: float | None,
+) -> tuple[OcpResult, dict[str, Any]]:
+    """The plan solved on a grid of ``2 ds`` from a point-mass lap there, then on ``ref``'s grid from it.
+
+    Args:
+        path: ``n``, ``xi``, ``v`` on ``ref``'s grid (the point-mass solve's warm start).
+
+    Returns:
+        (the last solve's result: a failed coarse solve's where one failed; the coarse solves' statuses and wall
+        time).
+    """
+    coarse = reference_line(track, 2.0 * ds)
+    guess = {k: resample(ref, coarse, v) for k, v in path.items()}
+    guess["n"] = np.clip(guess["n"], -coarse.w_right + margin, coarse.w_left - margin)
+    pm = solve_point_mass(coarse, env, margin, guess)
+    stats: dict[str, Any] = {"point_mass_status": pm.stats["status"]}
+    wall = pm.stats["wall_s"]
+    result = pm
+    if pm.converged:
+        result = solve_single_track(
+            coarse, vehicle, env, margin, {**pm.states, **pm.controls}, mu_scale=mu_scale, slip_share=slip_share
+        )
+        stats.update(coarse_status=result.stats["status"], coarse_lap_s=result.lap_time_s)
+        wall += result.stats["wall_s"]
+    if result is not pm and result.converged:
+        fine = {k: resample(coarse, ref, v) for k, v in {**result.states, **result.controls}.items()}
+        result = solve_single_track(ref, vehicle, env, margin, fine, mu_scale=mu_scale, slip_share=slip_share)
+        result.stats["wall_s"] = round(result.stats["wall_s"] + wall, 3)
+    stats["coarse_wall_s"] = round(wall, 3)
+    return result, stats
 
 
 # The launch follower's speed gain: pedal per share of the plan's median speed (10 % short: full throttle).

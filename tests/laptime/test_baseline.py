@@ -80,12 +80,12 @@ def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(
     assert abs(again["t_replay_flying_ratio"] - again["t_replay_flying_s"] / again["t_ref_s"]) < 1e-12
 
 
-def test_a_replay_plan_that_stalls_is_solved_again_from_a_point_mass_warm_start(
+def test_a_replay_plan_that_stalls_is_solved_again_from_a_coarse_grid(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Where the plan warm-started from T_ref does not converge within its cap (budapest/etk800 ran IPOPT's 3,000
-    iterations), replay_plan solves a point-mass lap inside the plan's margin and the plan from it: the same plan
-    within 0.5 %, and the stats say which warm start gave it."""
+    iterations), replay_plan solves it on a grid twice as coarse from a point-mass lap inside the plan's margin,
+    then on the full grid from that: the same plan within 0.5 %, and the stats say which warm start gave it."""
     from racekit.config import load_spec
     from racekit.envs.core import build_track
     from racekit.laptime import replay, solve_limit
@@ -102,11 +102,13 @@ def test_a_replay_plan_that_stalls_is_solved_again_from_a_point_mass_warm_start(
     stalled = dict(entry)
     plan_pm, stats_pm = replay.replay_plan(track, spec.vehicle, stalled)
     assert stats_pm["warm_start"]["status"] == "Maximum_Iterations_Exceeded"
-    assert stats_pm["warm_start"]["then"] == "point_mass" and plan_pm is not None and stats_pm["success"]
+    assert stats_pm["warm_start"]["then"] == "coarse_grid" and plan_pm is not None and stats_pm["success"]
+    assert stats_pm["warm_start"]["coarse_status"] == "Solve_Succeeded"
+    assert len(plan_pm.heading) == len(plan.heading)  # the plan is on the full grid
     assert stats_pm["lap_s"] == pytest.approx(stats["lap_s"], rel=5e-3)
     assert stats_pm["lap_s"] > entry["t_ref_s"]  # the slip limit and the wider margin cost time
-    # A failure kept from before the fallback existed is solved again, not read back.
-    old_failure = {"status": "Maximum_Iterations_Exceeded"}
+    # A failure kept from before this fallback existed is solved again, not read back.
+    old_failure = {"status": "Maximum_Iterations_Exceeded", "warm_start": {"then": "point_mass"}}
     stalled["replay_plan"] = {**stalled["replay_plan"], "plan": None, "stats": old_failure}
     plan_again, _ = replay.replay_plan(track, spec.vehicle, stalled)
     assert plan_again is not None
