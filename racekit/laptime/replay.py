@@ -157,6 +157,109 @@ def _plan_from_coarse_grid(
     return result, stats
 
 
+# The standing plan's grid starts where the launch, at the traction limit, has reached this speed, m/s: simple2d's
+# low-speed kinematic blend, which the optimal control leaves out, ends near 3 m/s (a tenth of a saloon's median
+# speed on a circuit; a DeepRacer car starts its plan at 30 % of its median speed, below).
+STANDING_START_SPEED = 3.0
+STANDING_START_SHARE = 0.3
+
+
+def standing_plan(
+    track: Track,
+    vehicle: VehicleParams,
+    entry: dict[str, Any],
+    plan: ReplayPlan,
+    start_n: float,
+    start_xi: float,
+) -> tuple[ReplayPlan | None, dict[str, Any]]:
+    """The plan of a lap from rest at the start line: the same problem as :func:`replay_plan`'s, solved on an open
+    grid from a standing start to the end of the lap, warm-started from the flying plan (its first braking zone
+    rebuilt from a full-acceleration launch); kept in the entry (``entry["standing_plan"]``).
+
+    A flying plan says nothing about a standing start. A car that launches to chase it arrives at the first
+    braking point below the plan's speed, or above it, and never in the plan's state: on the fast straights of
+    ``ims``, ``sepang``, ``catalunya`` and ``mexicocity`` the flying plan brakes into the first bend drifting (6 m/s
+    of side slip at 50 m/s on ``sepang``), and a car that arrives there straight and on the throttle left the
+    road, whatever the handover rule. The standing plan's first metres (to :data:`STANDING_START_SPEED`) are the
+    launch at the traction limit, in closed form, which the launch controller drives (``dt/ds = 1/v`` is singular
+    at rest); from there it is the optimum.
+
+    Args:
+        track: the track.
+        vehicle: the car.
+        entry: the limit entry.
+        plan: the flying plan (:func:`replay_plan`).
+        start_n: the car's lateral offset from the plan's reference line at the start, m.
+        start_xi: its heading against the line there, rad.
+
+    Returns:
+        (the plan on the full grid, the launch's points holding the speeds of the closed-form launch, or None
+        where the solve did not converge; its statistics: ``lap_s`` is the launch plus the optimum, from rest).
+    """
+    from racekit.laptime import launch_lag
+
+    replay_setup = entry["replay_plan"]["setup"]
+    setup = {**replay_setup, "start_n": round(start_n, 3), "start_xi": round(start_xi, 4)}
+    kept = entry.get("standing_plan")
+    if kept is not None and kept.get("setup") == setup:
+        return (ReplayPlan.from_dict(kept["plan"]) if kept.get("plan") else None), kept["stats"]
+    env = Envelope.from_vehicle(vehicle)
+    n_pts = len(plan.heading)
+    h = plan.length / n_pts
+    vx = plan.states["vx"]
+    a0 = float(env.ax_max[0])
+    v_start = min(STANDING_START_SPEED, STANDING_START_SHARE * float(np.median(vx)))
+    k0 = max(1, math.ceil(v_start**2 / (2.0 * a0 * h)))
+    v0 = min(math.sqrt(2.0 * a0 * k0 * h), float(vx[k0]))
+    t_launch = 2.0 * k0 * h / v0 + launch_lag(vehicle, env)  # constant acceleration from rest, then the pedal's lag
+    # The open grid: points k0 .. N of the lap (the last is s = L, the flying plan's first point).
+    idx = np.append(np.arange(k0, n_pts), 0)
+    ref = reference_line(track, float(entry["ds_m"]))
+    open_ref = Reference(
+        s=np.arange(len(idx)) * h, xy=ref.xy[idx], heading=ref.heading[idx], kappa=ref.kappa[idx],
+        normal=ref.normal[idx], w_left=ref.w_left[idx], w_right=ref.w_right[idx], length=(len(idx) - 1) * h,
+    )  # fmt: skip
+    guess = {k: np.asarray(v)[idx].astype(np.float64) for k, v in {**plan.states, **plan.controls}.items()}
+    # The warm start's speeds: full acceleration from the start until they meet the flying plan's.
+    k_yaw = guess["r"] / np.maximum(guess["vx"], 1e-6)
+    v = v0
+    for j in range(len(idx)):
+        if v >= guess["vx"][j]:
+            break
+        scale = v / guess["vx"][j]
+        guess["vx"][j], guess["vy"][j], guess["r"][j] = v, guess["vy"][j] * scale, guess["r"][j] * scale
+        guess["throttle"][j] = guess["throttle_cmd"][j] = 1.0
+        guess["brake"][j] = guess["brake_cmd"][j] = 0.0
+        a = float(env.ax_range(v, v * v * k_yaw[j])[1])
+        guess["ax"][j] = a
+        v = math.sqrt(v * v + 2.0 * max(a, 0.0) * h)
+    start = {"n": start_n, "xi": start_xi, "vx": v0, "vy": 0.0, "r": 0.0, "delta": 0.0}
+    margin = float(entry["replay_plan"]["stats"]["margin_m"])
+    result = solve_single_track(
+        open_ref, vehicle, env, margin, guess, mu_scale=replay_setup["mu_scale"],
+        slip_share=replay_setup["slip_share"], start=start,
+    )  # fmt: skip
+    stats = {
+        **result.stats, "lap_s": t_launch + result.lap_time_s if result.lap_time_s is not None else None,
+        "launch_s": t_launch, "launch_points": k0, "start_speed_mps": v0,
+    }  # fmt: skip
+    full = None
+    if result.converged:
+        # Back on the lap's grid: the launch's points before k0 (the launch controller's), the optimum after.
+        states = {k: np.empty(n_pts) for k in result.states}
+        controls = {k: np.empty(n_pts) for k in result.controls}
+        for table, src in ((states, result.states), (controls, result.controls)):
+            for k, values in src.items():
+                table[k][k0:] = values[:-1]
+                table[k][:k0] = values[0]
+        states["vx"][:k0] = np.maximum(np.sqrt(2.0 * a0 * h * np.arange(k0)), 1.0)
+        full = ReplayPlan(
+            xy=plan.xy, heading=plan.heading, kappa=plan.kappa, length=plan.length, states=states, controls=controls
+        )
+    entry["standing_plan"] = {"setup": setup, "stats": stats, "plan": full.to_dict() if full is not None else None}
+    return full, stats
+
+
 # The launch follower's speed gain: pedal per share of the plan's median speed (10 % short: full throttle).
 LAUNCH_SPEED_GAIN = 20.0
 
@@ -164,18 +267,31 @@ LAUNCH_SPEED_GAIN = 20.0
 def standing_driver(env: RaceEnv, entry: dict[str, Any], plan: ReplayPlan) -> LaunchThenTrack:
     """The driver of a lap from rest (an evaluation's): the Stanley-type follower launches the car on ``T_ref``'s
     line with a stiff speed loop (full throttle until it is near the plan's speed: the grip caps of the follower
-    still hold), then :class:`LqrTracker` drives the plan.
+    still hold), then :class:`LqrTracker` drives the standing plan (:func:`standing_plan`), and half way round the
+    flying plan. Where the standing plan does not converge, the tracker drives the flying plan from the launch.
 
     Args:
         env: the env (``action=direct``).
-        entry: the limit entry (its ``line``).
-        plan: the replay plan.
+        entry: the limit entry (its ``line``; the standing plan is kept in it).
+        plan: the flying plan.
     """
     from racekit.laptime.baseline import LineFollower
 
     gain = LAUNCH_SPEED_GAIN / max(float(np.median(plan.states["vx"])), 1e-3)
     follower = LineFollower(env, entry["line"], speed_scale=1.0, speed_gain=gain)
-    return LaunchThenTrack(follower, LqrTracker(env, plan))
+    flying = LqrTracker(env, plan)
+    # Where the env puts the car at rest, against the plan's line.
+    env.core.set_stage(1.0, random_start=None)
+    env.reset(seed=0)
+    st = env.core.backend.state
+    s0, n0, _ = flying._project(float(st.x[0]), float(st.y[0]))
+    xi0 = float((float(st.yaw[0]) - flying._at(s0)[3] + math.pi) % (2 * math.pi) - math.pi)
+    flying.reset()
+    standing, stats = standing_plan(env.core.track, env.core.world.vehicle, entry, plan, n0, xi0)
+    if standing is None:
+        return LaunchThenTrack(follower, flying)
+    handover_speed = 0.97 * float(stats["start_speed_mps"])
+    return LaunchThenTrack(follower, LqrTracker(env, standing), handover_speed=handover_speed, then=flying)
 
 
 def place_on_plan(env: RaceEnv, plan: ReplayPlan) -> None:

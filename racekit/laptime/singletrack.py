@@ -173,6 +173,7 @@ def solve_single_track(
     mu_scale: float = 1.0,
     gears: np.ndarray | None = None,
     slip_share: float | None = None,
+    start: dict[str, float] | None = None,
 ) -> OcpResult:
     """Solve the single-track minimum-time lap on ``ref``, with the gear schedule as a fixed point (see the module).
 
@@ -190,6 +191,8 @@ def solve_single_track(
         slip_share: keep both axles' slip angles within this share of the tyres' :func:`peak_slip` (the replay
             line: the optimum drifts, its rear axle past the peak, a state a tracking controller cannot hold;
             None: free).
+        start: states fixed at the grid's first point, which then runs open to its last (no lap closes it): a
+            lap from a standing start, its first metres driven by another controller (None: a periodic lap).
     """
     speed = guess["vx"] if "vx" in guess else guess["v"]
     schedule = gear_schedule(vehicle, speed) if gears is None else np.asarray(gears)
@@ -199,7 +202,7 @@ def solve_single_track(
     changed = 1
     for _ in range(_GEAR_ITERATIONS if gears is None else 1):
         result = _solve_fixed_gears(
-            ref, vehicle, env, margin_m, guess, schedule, max_iter, verbose, mu_scale, slip_share
+            ref, vehicle, env, margin_m, guess, schedule, max_iter, verbose, mu_scale, slip_share, start
         )
         total_wall += result.stats["wall_s"]
         history.append(result.lap_time_s)
@@ -232,12 +235,14 @@ def _solve_fixed_gears(
     verbose: bool,
     mu_scale: float,
     slip_share: float | None = None,
+    start: dict[str, float] | None = None,
 ) -> OcpResult:
     """One IPOPT solve with the gear at each grid point fixed."""
     steer_max, steer_rate = vehicle.max_steer_rad, math.radians(vehicle.steering.max_rate_deg_s)
     tau_s = lags(vehicle)[0]
     n_pts = len(ref.s)
-    h = ref.length / n_pts
+    periodic = start is None
+    h = ref.length / n_pts if periodic else float(ref.s[1] - ref.s[0])
     # Scales: every variable O(1) for IPOPT.
     v_sc = max(env.v_max / 2.0, 1.0)
     x_sc = np.array([max(float(np.median(ref.w_left + ref.w_right)) / 2, 1e-2), 0.2, v_sc, 0.1 * v_sc, 0.5, 0.2, 1, 1])
@@ -252,9 +257,10 @@ def _solve_fixed_gears(
     dxds, sf, dvx, usage, _, slip = node(x, u, ca.DM(ref.kappa).T, f_full)
     slip_max = peak_slip(vehicle) * slip_share if slip_share is not None else math.inf
     f = ca.diag(ca.DM(1.0 / x_sc)) @ dxds  # derivatives of the scaled states
-    f_next = ca.horzcat(f[:, 1:], f[:, :1])
-    xs_next = ca.horzcat(xs[:, 1:], xs[:, :1])
-    defects = xs_next - xs - 0.5 * h * (f + f_next)
+    if periodic:
+        defects = ca.horzcat(xs[:, 1:], xs[:, :1]) - xs - 0.5 * h * (f + ca.horzcat(f[:, 1:], f[:, :1]))
+    else:
+        defects = xs[:, 1:] - xs[:, :-1] - 0.5 * h * (f[:, :-1] + f[:, 1:])
     path = ca.vertcat(
         (u[3, :] - dvx) / GRAVITY,  # = 0: the load transfer's acceleration is the force balance's
         usage,  # <= 1 each axle
@@ -262,9 +268,10 @@ def _solve_fixed_gears(
         us[1, :] * us[2, :],  # <= _COMPLEMENTARITY: one pedal at a time
         slip / min(slip_max, 10.0),  # in [-1, 1] with a slip limit
     )
-    lap = h * ca.sum2(sf)
+    # The trapezoid rule: round a closed lap every point once, on an open grid its two ends half.
+    lap = h * ca.sum2(sf) if periodic else h * (ca.sum2(sf) - 0.5 * (sf[0] + sf[n_pts - 1]))
     # A small regulariser on command differences (steering and pedal changes), reported separately.
-    du = ca.horzcat(us[:, 1:], us[:, :1]) - us
+    du = ca.horzcat(us[:, 1:], us[:, :1]) - us if periodic else us[:, 1:] - us[:, :-1]
     reg = 1e-3 * h * (ca.sumsqr(du[0, :]) + ca.sumsqr(du[1, :]) + ca.sumsqr(du[2, :]))
     w = ca.vertcat(ca.vec(xs), ca.vec(us))
     g = ca.vertcat(ca.vec(defects), ca.vec(path))
@@ -278,9 +285,13 @@ def _solve_fixed_gears(
     ])  # fmt: skip
     lbu = np.vstack([-steer_max * ones, zeros, zeros, np.full(n_pts, -5 * GRAVITY)])
     ubu = np.vstack([steer_max * ones, ones, ones, np.full(n_pts, 5 * GRAVITY)])
+    if start is not None:  # the standing start's first point is given
+        for i, name in enumerate(STATES):
+            if name in start:
+                lbx[i, 0] = ubx[i, 0] = start[name]
     lbw = np.concatenate([(lbx / x_sc[:, None]).ravel(order="F"), (lbu / u_sc[:, None]).ravel(order="F")])
     ubw = np.concatenate([(ubx / x_sc[:, None]).ravel(order="F"), (ubu / u_sc[:, None]).ravel(order="F")])
-    n_def = len(STATES) * n_pts
+    n_def = len(STATES) * (n_pts if periodic else n_pts - 1)
     sb = 1.0 if math.isfinite(slip_max) else np.inf
     lbg = np.concatenate([np.zeros(n_def), np.tile([0.0, -np.inf, -np.inf, -1.0, -np.inf, -sb, -sb], n_pts)])
     ubg = np.concatenate([np.zeros(n_def), np.tile([0.0, 1.0, 1.0, 1.0, _COMPLEMENTARITY, sb, sb], n_pts)])

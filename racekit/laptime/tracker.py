@@ -259,36 +259,64 @@ class LqrTracker:
 
 class LaunchThenTrack:
     """A lap from rest: the Stanley-type :class:`~racekit.laptime.baseline.LineFollower` launches the car on the
-    plan's line until it has reached ``handover`` of the plan's speed where it is, then :class:`LqrTracker` drives.
+    plan's line until it has reached ``handover`` of the plan's speed where it is (or ``handover_speed``), then
+    :class:`LqrTracker` drives; with ``then``, a second tracker (the flying plan's) takes over half way round.
 
     The LQR is linearised along the plan at the plan's speeds; from rest the car is far from that (at a few m/s the
     car turns as its wheels point and the plan's steering, which includes the slip of a car at the limit, is too
-    much), and a standing start is not what the plan describes. The follower caps its pedals to the tyres' grip.
+    much), and a standing start is not what a flying plan describes. The follower caps its pedals to the tyres'
+    grip.
 
     Args:
         follower: the launch controller (same env).
         tracker: the tracking controller.
         handover: share of the plan's speed at which the tracker takes over.
+        handover_speed: or this speed, m/s, where it is lower.
+        then: the tracker for the second half of the lap (a standing plan's tracker hands over to the flying one's
+            before the lap's end, where the standing plan stops and the flying one goes on round).
     """
 
-    def __init__(self, follower: Any, tracker: LqrTracker, handover: float = 0.97) -> None:
+    def __init__(
+        self,
+        follower: Any,
+        tracker: LqrTracker,
+        handover: float = 0.97,
+        handover_speed: float = math.inf,
+        then: LqrTracker | None = None,
+    ) -> None:
         self.follower = follower
         self.tracker = tracker
         self.handover = handover
-        self.tracking = False
+        self.handover_speed = handover_speed
+        self.then = then
+        self.phase = 0  # 0: launch, 1: tracker, 2: then
+
+    @property
+    def tracking(self) -> bool:
+        """Whether a tracker (not the launch controller) drives."""
+        return self.phase > 0
 
     def reset(self) -> None:
         """A new episode: launch again."""
         self.follower.reset()
         self.tracker.reset()
-        self.tracking = False
+        if self.then is not None:
+            self.then.reset()
+        self.phase = 0
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """The follower's action until the handover, then the tracker's."""
+        """The follower's action until the handover, then the tracker's (then ``then``'s)."""
         if int(self.tracker.env.core.steps[0]) == 0:  # a new episode (the evaluation loop resets only the env)
             self.reset()
-        if not self.tracking:
-            st = self.tracker.env.core.backend.state
+        st = self.tracker.env.core.backend.state
+        if self.phase < 2:
             s, _, _ = self.tracker._project(float(st.x[0]), float(st.y[0]))
-            self.tracking = float(st.vx[0]) >= self.handover * float(self.tracker._at(s)[0][2])
-        return self.tracker(obs) if self.tracking else self.follower(obs)
+            if self.phase == 0:
+                target = min(self.handover * float(self.tracker._at(s)[0][2]), self.handover_speed)
+                self.phase = int(float(st.vx[0]) >= target)
+            # Half way round, and not just behind the start line (which projects onto the lap's end).
+            if self.phase == 1 and self.then is not None and 0.5 <= s / self.tracker.plan.length < 0.9:
+                self.phase = 2
+        driver = (self.follower, self.tracker, self.then)[self.phase]
+        assert driver is not None
+        return driver(obs)

@@ -48,6 +48,46 @@ def test_replaying_t_refs_solution_comes_within_3_percent_of_t_ref(tmp_path: Pat
     assert summary["controller"]["type"] == "lqr" and summary["t_replay_flying_ratio"] == entry["t_replay_flying_ratio"]
     # The plan keeps its slip angles inside the tyres' peak and is kept in the cache entry for the next replay.
     assert entry["replay_plan"]["stats"]["success"] and entry["replay_plan"]["setup"]["slip_share"] < 1.0
+    # The lap from rest drove the standing plan, kept beside it.
+    assert entry["standing_plan"]["stats"]["success"] and entry["standing_plan"]["plan"] is not None
+
+
+def test_the_standing_plan_starts_from_the_launch_and_loses_what_the_qss_estimate_says(limit_cache: Path):
+    """The standing plan (an open grid from the launch's end to the lap's) holds the start state it is given and
+    costs, against the flying plan, the standing-start loss the QSS profile estimates for ``t_ref_standing_s``
+    within 10 %: two independent computations of the same loss (the OCP's is the plan's, with its slip limit and
+    wider margin). Measured: 0.546 s against 0.516 s on reinvent2018 (ims/etk800 7.54 s against 7.33 s, sepang
+    6.33 against 6.22)."""
+    from racekit.laptime import Envelope, launch_lag, solve_limit
+    from racekit.laptime.replay import replay_plan, standing_plan
+
+    spec = load_spec(["track=reinvent2018", "vehicle=deepracer"])
+    track = build_track(spec)
+    entry = solve_limit(track, spec.vehicle, check_mesh=False)
+    plan, fly = replay_plan(track, spec.vehicle, entry)
+    assert plan is not None
+    standing, stats = standing_plan(track, spec.vehicle, entry, plan, start_n=0.01, start_xi=0.02)
+    assert standing is not None and stats["success"]
+    k0 = stats["launch_points"]
+    assert standing.states["n"][k0] == pytest.approx(0.01, abs=1e-9)
+    assert standing.states["xi"][k0] == pytest.approx(0.02, abs=1e-9)
+    assert standing.states["vx"][k0] == pytest.approx(stats["start_speed_mps"], abs=1e-9)
+    assert abs(standing.states["vy"][k0]) < 1e-9 and abs(standing.states["r"][k0]) < 1e-9
+    # The launch: constant acceleration at the traction limit from rest over the launch's points, in closed form.
+    a0 = float(Envelope.from_vehicle(spec.vehicle).ax_max[0])
+    h = plan.length / len(plan.heading)
+    assert stats["start_speed_mps"] ** 2 == pytest.approx(2 * a0 * k0 * h, rel=1e-9)
+    assert stats["launch_s"] == pytest.approx(
+        2 * k0 * h / stats["start_speed_mps"] + launch_lag(spec.vehicle, Envelope.from_vehicle(spec.vehicle))
+    )
+    loss = stats["lap_s"] - fly["lap_s"]
+    assert loss == pytest.approx(entry["standing_start_loss_s"], rel=0.10)
+    # Half way round the standing start no longer shows: the two plans drive the same speeds there.
+    half = slice(len(plan.heading) // 2, 9 * len(plan.heading) // 10)
+    assert np.max(np.abs(standing.states["vx"][half] - plan.states["vx"][half])) < 0.02 * np.max(plan.states["vx"])
+    # Kept in the entry, with its start: asked again, it is read back, not solved.
+    again, stats_again = standing_plan(track, spec.vehicle, entry, plan, start_n=0.01, start_xi=0.02)
+    assert stats_again is stats and again is not None
 
 
 def test_baseline_rejects_a_speed_scale_or_tracker_outside_its_range(capsys: pytest.CaptureFixture[str]):
