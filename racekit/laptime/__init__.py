@@ -121,7 +121,9 @@ def solve_limit(
             hit["stats"]["cache_hit"] = True
             return hit
         if hit is not None:  # recomputed (e.g. now with the mesh check): a baseline lap on the same key still holds
-            replay = {k: v for k, v in hit.items() if k.startswith("t_replay") and v is not None}
+            # So do the replay's plans: their problem is the same key's (track, car, grid, margin, solver).
+            replay = {k: v for k, v in hit.items() if k.startswith(("t_replay", "replay_plan", "standing_plan"))}
+            replay = {k: v for k, v in replay.items() if v is not None}
     t_start = time.perf_counter()
     env = envelope if envelope is not None else Envelope.from_vehicle(vehicle)
     ref = reference_line(track, ds)

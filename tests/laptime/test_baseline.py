@@ -100,7 +100,8 @@ def test_baseline_rejects_a_speed_scale_or_tracker_outside_its_range(capsys: pyt
 def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """solve_limit recomputes an entry that lacks the mesh check; a baseline lap recorded on it stays."""
+    """solve_limit recomputes an entry that lacks the mesh check; a baseline lap recorded on it stays, and so do the
+    replay's plans (the same key's problem: solving them again would cost a circuit minutes)."""
     monkeypatch.setenv("RACEKIT_CACHE", str(tmp_path))  # its own cache: the lap written here is made up
     from racekit.config import load_spec
     from racekit.envs.core import build_track
@@ -112,8 +113,10 @@ def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(
     entry = solve_limit(track, spec.vehicle, check_mesh=False)
     entry["t_replay_s"] = 1.25 * entry["t_ref_standing_s"]
     entry["t_replay_flying_s"] = 1.02 * entry["t_ref_s"]
+    entry["replay_plan"] = {"setup": {"slip_share": 0.7}, "stats": {"lap_s": 4.2}, "plan": None}
     cache.store(entry["key"], entry)
     again = solve_limit(track, spec.vehicle, check_mesh=True)
+    assert again["replay_plan"] == entry["replay_plan"] and "standing_plan" not in again
     assert "mesh" in again["checks"] and again["stats"]["cache_hit"] is False
     assert again["t_replay_s"] == entry["t_replay_s"] and again["t_replay_flying_s"] == entry["t_replay_flying_s"]
     assert abs(again["t_replay_ratio"] - again["t_replay_s"] / again["t_ref_standing_s"]) < 1e-12
