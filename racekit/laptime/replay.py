@@ -290,8 +290,25 @@ def standing_driver(env: RaceEnv, entry: dict[str, Any], plan: ReplayPlan) -> La
     standing, stats = standing_plan(env.core.track, env.core.world.vehicle, entry, plan, n0, xi0)
     if standing is None:
         return LaunchThenTrack(follower, flying)
+    # The launch follows the standing plan's own line, which starts where the car stands: on T_ref's line the
+    # follower steers across to it during the launch, and the LQR takes over with a lateral error that spun the
+    # MIT racecar (0.6 m at 3.4 m/s).
+    launch = LineFollower(env, plan_line(standing, env.core.world.vehicle), speed_scale=1.0, speed_gain=gain)
     handover_speed = 0.97 * float(stats["start_speed_mps"])
-    return LaunchThenTrack(follower, LqrTracker(env, standing), handover_speed=handover_speed, then=flying)
+    return LaunchThenTrack(launch, LqrTracker(env, standing), handover_speed=handover_speed, then=flying)
+
+
+def plan_line(plan: ReplayPlan, vehicle: VehicleParams) -> dict[str, Any]:
+    """A plan as a line for :class:`~racekit.laptime.baseline.LineFollower`: its path (``x``, ``y``), ``speed``
+    (the forward speed), the steering angle and the pedals' forces (``vehicle``'s brakes)."""
+    normal = np.stack([-np.sin(plan.heading), np.cos(plan.heading)], axis=1)
+    xy = plan.xy + plan.states["n"][:, None] * normal
+    f_full = plan.controls["f_full"]
+    return {
+        "x": xy[:, 0].tolist(), "y": xy[:, 1].tolist(), "speed": plan.states["vx"].tolist(),
+        "steer": plan.states["delta"].tolist(), "f_drive": (plan.states["throttle"] * f_full).tolist(),
+        "f_brake": (plan.states["brake"] * vehicle.brakes.max_force_n).tolist(),
+    }  # fmt: skip
 
 
 def place_on_plan(env: RaceEnv, plan: ReplayPlan) -> None:

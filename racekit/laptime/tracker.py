@@ -259,8 +259,10 @@ class LqrTracker:
 
 class LaunchThenTrack:
     """A lap from rest: the Stanley-type :class:`~racekit.laptime.baseline.LineFollower` launches the car on the
-    plan's line until it has reached ``handover`` of the plan's speed where it is (or ``handover_speed``), then
-    :class:`LqrTracker` drives; with ``then``, a second tracker (the flying plan's) takes over half way round.
+    plan's line until it has reached ``handover`` of the plan's speed where it is (or ``handover_speed``), within
+    5 % of the road's width of the plan's line and 0.3 rad/s of its yaw rate, then :class:`LqrTracker` drives, its
+    throttle held to the follower's grip cap until the car has caught up with the plan's speed; with ``then``, a
+    second tracker (the flying plan's) takes over half way round.
 
     The LQR is linearised along the plan at the plan's speeds; from rest the car is far from that (at a few m/s the
     car turns as its wheels point and the plan's steering, which includes the slip of a car at the limit, is too
@@ -271,7 +273,8 @@ class LaunchThenTrack:
         follower: the launch controller (same env).
         tracker: the tracking controller.
         handover: share of the plan's speed at which the tracker takes over.
-        handover_speed: or this speed, m/s, where it is lower.
+        handover_speed: the speed at which it takes over instead, m/s (a standing plan's start: before it, the
+            plan holds the launch's speeds, which the follower drives, and the LQR spins a car below ~3 m/s).
         then: the tracker for the second half of the lap (a standing plan's tracker hands over to the flying one's
             before the lap's end, where the standing plan stops and the flying one goes on round).
     """
@@ -281,7 +284,7 @@ class LaunchThenTrack:
         follower: Any,
         tracker: LqrTracker,
         handover: float = 0.97,
-        handover_speed: float = math.inf,
+        handover_speed: float | None = None,
         then: LqrTracker | None = None,
     ) -> None:
         self.follower = follower
@@ -289,7 +292,10 @@ class LaunchThenTrack:
         self.handover = handover
         self.handover_speed = handover_speed
         self.then = then
+        track = tracker.env.core.track
+        self.settle_m = 0.05 * float(np.median(np.asarray(track.w_left) + np.asarray(track.w_right)))
         self.phase = 0  # 0: launch, 1: tracker, 2: then
+        self.launching = True  # the car has not yet caught up with the plan's speed
 
     @property
     def tracking(self) -> bool:
@@ -303,6 +309,7 @@ class LaunchThenTrack:
         if self.then is not None:
             self.then.reset()
         self.phase = 0
+        self.launching = True
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         """The follower's action until the handover, then the tracker's (then ``then``'s)."""
@@ -310,13 +317,29 @@ class LaunchThenTrack:
             self.reset()
         st = self.tracker.env.core.backend.state
         if self.phase < 2:
-            s, _, _ = self.tracker._project(float(st.x[0]), float(st.y[0]))
+            s, n, _ = self.tracker._project(float(st.x[0]), float(st.y[0]))
             if self.phase == 0:
-                target = min(self.handover * float(self.tracker._at(s)[0][2]), self.handover_speed)
-                self.phase = int(float(st.vx[0]) >= target)
+                x_ref = self.tracker._at(s)[0]
+                target = self.handover_speed
+                if target is None:
+                    target = self.handover * float(x_ref[2])
+                # And only with the car settled on the plan: at a few m/s a small car's follower still weaves,
+                # and the LQR, handed a yaw rate it does not expect, spun the MIT racecar.
+                settled = abs(n - x_ref[0]) <= self.settle_m and abs(float(st.yaw_rate[0]) - x_ref[4]) <= 0.3
+                self.phase = int(float(st.vx[0]) >= target and settled)
             # Half way round, and not just behind the start line (which projects onto the lap's end).
             if self.phase == 1 and self.then is not None and 0.5 <= s / self.tracker.plan.length < 0.9:
                 self.phase = 2
         driver = (self.follower, self.tracker, self.then)[self.phase]
         assert driver is not None
-        return driver(obs)
+        action = driver(obs)
+        if self.phase == 1 and self.launching and hasattr(self.follower, "_caps"):
+            # Until the car has caught up with the plan's launch (at the traction limit), the LQR's speed feedback
+            # asks for more throttle than the driven tyres take, and a saturated axle has no side force left:
+            # the follower's grip cap holds the throttle (the MIT racecar spun at 4 m/s without it).
+            vx = float(st.vx[0])
+            s, _, _ = self.tracker._project(float(st.x[0]), float(st.y[0]))
+            self.launching = vx < self.handover * float(self.tracker._at(s)[0][2])
+            throttle_cap = self.follower._caps(vx, vx * float(st.yaw_rate[0]))[0]
+            action[0] = min(float(action[0]), throttle_cap)
+        return action
