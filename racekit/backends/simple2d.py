@@ -250,7 +250,10 @@ def _advance_car(
         engine_rpm = max(u * rpm_per_mps * ratios[g - 1], idle)
         torque = _torque_fraction(engine_rpm, curve_rpm, curve_frac) * max_torque * throttle
         torque = min(torque, max_power * throttle / (engine_rpm * (2.0 * math.pi / 60.0)))
-        if engine_rpm >= redline or u >= vmax:
+        # The governor caps the speed over ground: the tyres here have no longitudinal slip, so a cap on the wheels'
+        # speed (u) would let a car crab past it sideways (f1tenth's optimum on the oval slalomed 1.3 % under the
+        # point mass at the same speed cap).
+        if engine_rpm >= redline or u * u + v * v >= vmax * vmax:
             torque = 0.0
         f_drive = torque * ratios[g - 1] * final * eff / rw
         # Smooth sign of the speed for brakes and rolling resistance (tanh is exactly 1.0 beyond 19.1).

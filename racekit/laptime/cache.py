@@ -24,6 +24,9 @@ SOLVER_VERSION = "3"
 # drop the entries: a hit with another QSS version has its cheap level computed again and is rewritten in place,
 # so the solvers' numbers (hours of IPOPT on the full-size circuits) are kept. 2: the cornering drag.
 QSS_VERSION = "2"
+# The governed cars' own version (in their keys): 2, simple2d's governor caps the speed over ground, not the forward
+# speed, and T_ref's problem with it.
+GOVERNOR_VERSION = "2"
 
 
 def cache_dir() -> Path:
@@ -60,7 +63,10 @@ def array_hash(*arrays: np.ndarray) -> str:
 def cache_key(track: Track, vehicle: VehicleParams, ds: float, margin_m: float) -> str:
     """The entry name for one solve."""
     hashes = f"{track_hash(track)}_{vehicle_hash(vehicle)}"
-    return f"{track.name}_{vehicle.name}_{hashes}_ds{ds:.4g}_m{margin_m:.3g}_v{SOLVER_VERSION}"
+    # A governed car's entries from before the governor capped the speed over ground (GOVERNOR_VERSION) are not
+    # read: its optimum could crab past the cap; the other cars' are unchanged.
+    version = f"{SOLVER_VERSION}g{GOVERNOR_VERSION}" if vehicle.max_speed_mps is not None else SOLVER_VERSION
+    return f"{track.name}_{vehicle.name}_{hashes}_ds{ds:.4g}_m{margin_m:.3g}_v{version}"
 
 
 def _path(key: str) -> Path:

@@ -268,6 +268,9 @@ def _solve_fixed_gears(
         us[1, :] * us[2, :],  # <= _COMPLEMENTARITY: one pedal at a time
         slip / min(slip_max, 10.0),  # in [-1, 1] with a slip limit
     )
+    governor = vehicle.max_speed_mps
+    if governor is not None:  # simple2d's governor caps the speed over ground
+        path = ca.vertcat(path, (x[2, :] ** 2 + x[3, :] ** 2) / governor**2)  # <= 1
     # The trapezoid rule: round a closed lap every point once, on an open grid its two ends half.
     lap = h * ca.sum2(sf) if periodic else h * (ca.sum2(sf) - 0.5 * (sf[0] + sf[n_pts - 1]))
     # A small regulariser on command differences (steering and pedal changes), reported separately.
@@ -293,8 +296,11 @@ def _solve_fixed_gears(
     ubw = np.concatenate([(ubx / x_sc[:, None]).ravel(order="F"), (ubu / u_sc[:, None]).ravel(order="F")])
     n_def = len(STATES) * (n_pts if periodic else n_pts - 1)
     sb = 1.0 if math.isfinite(slip_max) else np.inf
-    lbg = np.concatenate([np.zeros(n_def), np.tile([0.0, -np.inf, -np.inf, -1.0, -np.inf, -sb, -sb], n_pts)])
-    ubg = np.concatenate([np.zeros(n_def), np.tile([0.0, 1.0, 1.0, 1.0, _COMPLEMENTARITY, sb, sb], n_pts)])
+    lo_rows, hi_rows = [0.0, -np.inf, -np.inf, -1.0, -np.inf, -sb, -sb], [0.0, 1.0, 1.0, 1.0, _COMPLEMENTARITY, sb, sb]
+    if governor is not None:
+        lo_rows, hi_rows = [*lo_rows, -np.inf], [*hi_rows, 1.0]
+    lbg = np.concatenate([np.zeros(n_def), np.tile(lo_rows, n_pts)])
+    ubg = np.concatenate([np.zeros(n_def), np.tile(hi_rows, n_pts)])
     x0, u0 = _initial(guess, ref, vehicle, gears, lbx, ubx)
     w0 = np.concatenate([(x0 / x_sc[:, None]).ravel(order="F"), (u0 / u_sc[:, None]).ravel(order="F")])
     w0 = np.clip(w0, lbw, ubw)

@@ -198,15 +198,21 @@ def test_full_throttle_full_lock_then_full_brake(track: Track, name: str) -> Non
         peak = np.maximum(peak, st.speed)
     assert np.all(peak > 0.5), "full throttle moved every car"
     brake = _controls(n, brake=1.0, steer=steer)
-    previous = st.speed.copy()
-    bound_per_unit_throttle = _max_drive_force(v) * dt / v.mass_kg
+
+    def energy() -> np.ndarray:
+        return 0.5 * v.mass_kg * (st.vx**2 + st.vy**2) + 0.5 * v.yaw_inertia_kgm2 * st.yaw_rate**2
+
+    previous, throttle, previous_speed = energy(), st.throttle.copy(), st.speed.copy()
     for _ in range(int(15.0 / dt)):
         backend.advance(brake, dt)
-        speed = st.speed
         assert np.all(st.vx >= 0.0), "no reverse"
-        # The throttle actuator closes with its lag: only the drive it still gives may add speed.
-        assert np.all(speed - previous <= st.throttle * bound_per_unit_throttle + 1e-12)
-        previous = speed.copy()
+        # The throttle actuator closes with its lag: only the work of the drive it still gives may add energy, plus
+        # the first-order step's error in a turn, (r dt)^2 / 2 of it (a spinning car's yaw energy goes into speed:
+        # f1tenth, spinning at 7.6 rad/s after the full-lock launch, gains 0.04 m/s with 0.03 % more energy).
+        now = energy()
+        drive_work = throttle * _max_drive_force(v) * np.maximum(st.speed, previous_speed) * dt  # pedal closing
+        assert np.all(now - previous <= drive_work + 0.5 * (st.yaw_rate * dt) ** 2 * previous + 1e-9)
+        previous, throttle, previous_speed = now, st.throttle.copy(), st.speed.copy()
     for f in STATE_FIELDS:
         assert np.all(np.isfinite(getattr(st, f))), f
     assert np.all(st.speed < 1e-3), "full brake stopped every car"

@@ -505,3 +505,25 @@ def test_time_step_independence(track: Track, name: str) -> None:
     gap, finer = float(np.linalg.norm(p10 - p5)), float(np.linalg.norm(p5 - p25))
     assert gap < 0.01 * distance and 2.0 * gap < 0.01 * distance
     assert 0.35 <= finer / gap <= 0.65, f"first-order convergence: {finer / gap:.3f}"
+
+
+@pytest.mark.parametrize("name", ["deepracer", "f1tenth"])
+def test_the_governor_caps_the_speed_over_ground_not_the_forward_speed(track: Track, name: str) -> None:
+    """A governed car sliding at 0.98 of its governor's speed forward and 0.3 of it sideways is over the cap over
+    ground (1.02x): at full throttle the engine gives nothing, so for the first 10 ms its forward speed falls at the
+    resistance's rate and the friction's share; the same car straight at 0.98 accelerates. The tyres have no
+    longitudinal slip, so a cap on the forward speed alone let f1tenth's optimum crab past the governor."""
+    v = _vehicle(name)
+    assert v.max_speed_mps is not None
+    cap = v.max_speed_mps
+    backend = _backend(track, v, np.array([0.98 * cap, 0.98 * cap]))
+    st = backend.state
+    st.throttle[:] = 1.0  # the pedal already down: no lag in the 10 ms measured
+    st.vy[0] = 0.3 * cap
+    backend.advance(_controls(2, throttle=1.0), 0.01)
+    sliding, straight = float(st.vx[0]), float(st.vx[1])
+    assert straight > 0.98 * cap  # under the cap: driven
+    # Over the cap over ground: no drive, so the forward speed cannot rise by more than the yaw coupling vy r,
+    # which is zero at the start (r = 0) and second order in 10 ms.
+    assert sliding < 0.98 * cap + 1e-3
+    assert sliding < straight
