@@ -14,6 +14,8 @@ import json
 import sys
 from typing import Any
 
+import yaml
+
 from racekit.config import load_spec
 from racekit.envs.core import build_track
 from racekit.laptime import cache, solve_limit
@@ -84,13 +86,31 @@ def markdown_table(entries: list[dict[str, Any]], names: dict[str, str] | None =
     return "\n".join(lines)
 
 
+def _governed(vehicle: str) -> bool | None:
+    """Whether a shipped vehicle has a governor (None: not a shipped vehicle's name)."""
+    from pathlib import Path
+
+    import racekit
+
+    path = Path(racekit.__file__).parent / "conf" / "vehicle" / f"{vehicle}.yaml"
+    return yaml.safe_load(path.read_text()).get("max_speed_mps") is not None if path.exists() else None
+
+
 def cached_entries() -> list[dict[str, Any]]:
-    """Every entry of the current solver version in the cache (estimated limits of other backends left out)."""
+    """Every entry of the current solver version in the cache (estimated limits of other backends left out, and a
+    shipped governed car's entries from before its governor's version)."""
     out = []
-    for path in sorted(cache.cache_dir().glob(f"*_v{cache.SOLVER_VERSION}.json")):
+    for path in sorted(cache.cache_dir().glob(f"*_v{cache.SOLVER_VERSION}*.json")):
         entry = json.loads(path.read_text())
-        if entry.get("solver_version") == cache.SOLVER_VERSION and not entry.get("estimated"):
-            out.append(entry)
+        if entry.get("solver_version") != cache.SOLVER_VERSION or entry.get("estimated"):
+            continue
+        governed = _governed(entry["vehicle"])
+        version = entry["key"].rsplit("_v", 1)[1]
+        if governed is not None and version != (
+            f"{cache.SOLVER_VERSION}g{cache.GOVERNOR_VERSION}" if governed else cache.SOLVER_VERSION
+        ):
+            continue
+        out.append(entry)
     return out
 
 

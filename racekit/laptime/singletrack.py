@@ -270,7 +270,10 @@ def _solve_fixed_gears(
     )
     governor = vehicle.max_speed_mps
     if governor is not None:  # simple2d's governor caps the speed over ground
-        path = ca.vertcat(path, (x[2, :] ** 2 + x[3, :] ** 2) / governor**2)  # <= 1
+        # At the envelope's top speed, as the forward speed's bound and the point mass's (a hair under the
+        # governor where the drive fades out; at the governor itself the car crabbed 0.075 % under T_pm).
+        cap = min(governor, env.v_max)
+        path = ca.vertcat(path, (x[2, :] ** 2 + x[3, :] ** 2) / cap**2)  # <= 1
     # The trapezoid rule: round a closed lap every point once, on an open grid its two ends half.
     lap = h * ca.sum2(sf) if periodic else h * (ca.sum2(sf) - 0.5 * (sf[0] + sf[n_pts - 1]))
     # A small regulariser on command differences (steering and pedal changes), reported separately.
