@@ -201,7 +201,7 @@ class LineFollower:
         """Forget the position (a new episode)."""
         self._index = None
 
-    def _caps(self, u: float, ay: float) -> tuple[float, float]:
+    def pedal_caps(self, u: float, ay: float) -> tuple[float, float]:
         """(throttle cap, brake cap): the largest pedals that keep both axles inside ``grip_share`` of their friction
         ellipse while the car turns at ``ay``.
 
@@ -254,7 +254,7 @@ class LineFollower:
         brake cap allows (the car joins the profile's braking branch from below after a standing start, or late
         after a tracking error, and the capped pedal brakes less hard than the optimum)."""
         v = self.vehicle
-        decel = 0.9 * self._caps(u, 0.0)[1] * v.brakes.max_force_n / v.mass_kg
+        decel = 0.9 * self.pedal_caps(u, 0.0)[1] * v.brakes.max_force_n / v.mass_kg
         ahead = np.linspace(0.0, u * u / (2.0 * decel) + u * self.dt, 80)
         speeds = np.interp((s + ahead) % self.length, self.s, self.speed, period=self.length)
         return float(np.min(np.sqrt(speeds**2 + 2.0 * decel * ahead)))
@@ -339,7 +339,7 @@ class LineFollower:
             self.speed_scale**2
         )
         pedal = ff + self.speed_gain * (v_target - u)
-        throttle_cap, brake_cap = self._caps(u, u * r)
+        throttle_cap, brake_cap = self.pedal_caps(u, u * r)
         pedal = min(max(pedal, -brake_cap), throttle_cap)
         if self.action_type == "throttle_steer_rate":
             amap: Any = self.env.core.action_map

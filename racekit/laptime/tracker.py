@@ -25,6 +25,7 @@ import numpy as np
 from scipy.linalg import expm, solve
 
 from racekit.envs.race_env import RaceEnv
+from racekit.laptime.baseline import LineFollower
 from racekit.laptime.gearbox import gear_force
 from racekit.laptime.singletrack import CONTROLS, STATES, node_model
 
@@ -281,7 +282,7 @@ class LaunchThenTrack:
 
     def __init__(
         self,
-        follower: Any,
+        follower: LineFollower,
         tracker: LqrTracker,
         handover: float = 0.97,
         handover_speed: float | None = None,
@@ -333,13 +334,13 @@ class LaunchThenTrack:
         driver = (self.follower, self.tracker, self.then)[self.phase]
         assert driver is not None
         action = driver(obs)
-        if self.phase == 1 and self.launching and hasattr(self.follower, "_caps"):
+        if self.phase == 1 and self.launching:
             # Until the car has caught up with the plan's launch (at the traction limit), the LQR's speed feedback
             # asks for more throttle than the driven tyres take, and a saturated axle has no side force left:
             # the follower's grip cap holds the throttle (the MIT racecar spun at 4 m/s without it).
             vx = float(st.vx[0])
             s, _, _ = self.tracker._project(float(st.x[0]), float(st.y[0]))
             self.launching = vx < self.handover * float(self.tracker._at(s)[0][2])
-            throttle_cap = self.follower._caps(vx, vx * float(st.yaw_rate[0]))[0]
+            throttle_cap = self.follower.pedal_caps(vx, vx * float(st.yaw_rate[0]))[0]
             action[0] = min(float(action[0]), throttle_cap)
         return action
