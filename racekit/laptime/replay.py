@@ -278,18 +278,16 @@ def standing_driver(env: RaceEnv, entry: dict[str, Any], plan: ReplayPlan) -> La
     from racekit.laptime.baseline import LineFollower
 
     gain = LAUNCH_SPEED_GAIN / max(float(np.median(plan.states["vx"])), 1e-3)
-    follower = LineFollower(env, entry["line"], speed_scale=1.0, speed_gain=gain)
     flying = LqrTracker(env, plan)
     # Where the env puts the car at rest, against the plan's line.
     env.core.set_stage(1.0, random_start=None)
     env.reset(seed=0)
     st = env.core.backend.state
-    s0, n0, _ = flying._project(float(st.x[0]), float(st.y[0]))
-    xi0 = float((float(st.yaw[0]) - flying._at(s0)[3] + math.pi) % (2 * math.pi) - math.pi)
+    _, n0, xi0 = flying.locate(float(st.x[0]), float(st.y[0]), float(st.yaw[0]))
     flying.reset()
     standing, stats = standing_plan(env.core.track, env.core.world.vehicle, entry, plan, n0, xi0)
-    if standing is None:
-        return LaunchThenTrack(follower, flying)
+    if standing is None:  # the launch on T_ref's line, then the flying plan
+        return LaunchThenTrack(LineFollower(env, entry["line"], speed_scale=1.0, speed_gain=gain), flying)
     # The launch follows the standing plan's own line, which starts where the car stands: on T_ref's line the
     # follower steers across to it during the launch, and the LQR takes over with a lateral error that spun the
     # MIT racecar (0.6 m at 3.4 m/s).

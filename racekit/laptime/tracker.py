@@ -215,6 +215,12 @@ class LqrTracker:
         n += kap * tk * (1 - tk) * length * length / 2.0
         return (k + tk) * self.h, n, k
 
+    def locate(self, px: float, py: float, yaw: float) -> tuple[float, float, float]:
+        """(s, n, xi): a pose's arc position on the plan's reference line, its lateral offset and its heading
+        against the line, rad."""
+        s, n, _ = self._project(px, py)
+        return s, n, _scalar_wrap(yaw - self._at(s)[3])
+
     def _at(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """(x_plan, u_plan, K, heading of the line) at arc position ``s``, linear between grid points."""
         pos = (s / self.h) % self.n_pts
@@ -339,7 +345,6 @@ class LaunchThenTrack:
             # asks for more throttle than the driven tyres take, and a saturated axle has no side force left:
             # the follower's grip cap holds the throttle (the MIT racecar spun at 4 m/s without it).
             vx = float(st.vx[0])
-            s, _, _ = self.tracker._project(float(st.x[0]), float(st.y[0]))
             self.launching = vx < self.handover * float(self.tracker._at(s)[0][2])
             throttle_cap = self.follower.pedal_caps(vx, vx * float(st.yaw_rate[0]))[0]
             action[0] = min(float(action[0]), throttle_cap)
