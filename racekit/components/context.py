@@ -173,6 +173,7 @@ class StepContext:
         terminated_by: name of each termination that fired this step -> ``(N,)`` bool; filled before rewards.
         failed: ``(N,)`` bool, a failure termination fired (off road, wrong way, damage).
         truncated: ``(N,)`` bool, a truncation (timeout) fired.
+        succeeded: ``(N,)`` bool, a success (the lap's distance) ended the episode.
         any_ended: some car failed or ran out of time this step (lets terms skip their masks on the common step); None:
             derive it from ``failed`` and ``truncated``.
         rng: the env's random generator (sensor noise); seeded by ``reset(seed=...)``.
@@ -191,6 +192,7 @@ class StepContext:
     terminated_by: dict[str, np.ndarray] = field(default_factory=dict)
     failed: np.ndarray | None = None
     truncated: np.ndarray | None = None
+    succeeded: np.ndarray | None = None
     any_ended: bool | None = None
 
     def ended_any(self) -> bool:

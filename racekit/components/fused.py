@@ -23,12 +23,18 @@ op code                               numpy twin
 ``Source.CENTRELINE_SPEED``           ``observations.centreline_speed``
 ``Source.RPM`` ... ``WHEEL_SPEED``    ``observations.electrics`` (one per field; ``STEER``: ``steering``)
 ``Source.LIDAR``                      ``observations.lidar`` (noiseless), via ``sensors.lidar.cast_car``
+``Source.OFFSET`` ... ``YAW_RATE``    ``observations.track_ahead`` (the car's columns)
+``Source.AHEAD``                      ``observations.track_ahead`` (the points ahead), via ``ahead_values``
+``Source.OFFSET`` ... ``YAW_RATE``    ``observations.track_ahead`` (the car's columns)
+``Source.AHEAD``                      ``observations.track_ahead`` (the points ahead), via ``_ahead_value``
 ``RewardOp.SPEED_SQUARED``            ``rewards.speed_squared`` (``rewards.speed_reward``)
 ``RewardOp.STEERING_RATE``            ``rewards.steering_rate``
 ``RewardOp.CRASH``                    ``rewards.crash``
 ``RewardOp.PROGRESS``                 ``rewards.progress``
 ``RewardOp.CONSTANT``                 ``rewards.constant``
 ``RewardOp.CENTRE_OFFSET``            ``rewards.centre_offset``
+``RewardOp.LAP_FINISH``               ``rewards.lap_finish``
+``RewardOp.OFF_TRACK_ENERGY``         ``rewards.off_track_energy``
 ``TerminationOp.OFF_ROAD``            ``terminations.off_road``
 ``TerminationOp.WRONG_WAY``           ``terminations.wrong_way``
 ``TerminationOp.DAMAGE``              ``terminations.damage``
@@ -75,6 +81,11 @@ class Source(IntEnum):
     STEER = 8
     WHEEL_SPEED = 9
     LIDAR = 10  # one ray of the plan's FusedLidar (FusedPlan.build expands the LiDAR block into these)
+    OFFSET = 11  # the snapshot's d, the lateral offset from the centre line, m
+    VX = 12  # the backend state's body-frame velocities and yaw rate, from here to YAW_RATE
+    VY = 13
+    YAW_RATE = 14
+    AHEAD = 15  # one value of the plan's FusedAhead at one point ahead (an AheadColumn)
 
 
 class RewardOp(IntEnum):
@@ -86,6 +97,8 @@ class RewardOp(IntEnum):
     PROGRESS = 3  # args: per_metre
     CONSTANT = 4  # args: value
     CENTRE_OFFSET = 5  # args: per_metre
+    LAP_FINISH = 6  # args: per_mps
+    OFF_TRACK_ENERGY = 7  # args: per_jkg
 
 
 class TerminationOp(IntEnum):
@@ -141,11 +154,12 @@ CAR_DAMAGE = 6
 CAR_X = 7
 CAR_Y = 8
 CAR_YAW = 9
+CAR_S = 10  # the arc position on the centre line
 # ... and the snapshot's attribute each row holds, in row order.
 _CAR_FIELDS = _in_row_order({
     CAR_HEADING_ERROR: "heading_error", CAR_SPEED: "speed", CAR_CENTRELINE_SPEED: "centreline_speed",
     CAR_DISTANCE: "distance", CAR_OFFSET: "d", CAR_ON_ROAD: "on_road", CAR_DAMAGE: "damage", CAR_X: "x", CAR_Y: "y",
-    CAR_YAW: "yaw",
+    CAR_YAW: "yaw", CAR_S: "s",
 })  # fmt: skip
 
 
@@ -154,7 +168,7 @@ def _pack_cars(snap: Any) -> tuple[np.ndarray, ...]:
     two agree). Written out rather than an ``attrgetter(*_CAR_FIELDS)``: Python's own attribute loads are
     specialised, and the getters measured 0.25 us a step more (with the electrics')."""
     s = snap
-    return s.heading_error, s.speed, s.centreline_speed, s.distance, s.d, s.on_road, s.damage, s.x, s.y, s.yaw
+    return s.heading_error, s.speed, s.centreline_speed, s.distance, s.d, s.on_road, s.damage, s.x, s.y, s.yaw, s.s
 
 
 # Rows of ``electrics``, the per-car ``(N,)`` arrays of the backend's car state the observation reads ...
@@ -165,17 +179,21 @@ ELECTRIC_THROTTLE = 3
 ELECTRIC_BRAKE = 4
 ELECTRIC_STEER = 5
 ELECTRIC_WHEEL_SPEED = 6
+ELECTRIC_VX = 7
+ELECTRIC_VY = 8
+ELECTRIC_YAW_RATE = 9
 # ... and the state's attribute each row holds, in row order.
 _ELECTRIC_FIELDS = _in_row_order({
     ELECTRIC_PITCH: "pitch", ELECTRIC_RPM: "rpm", ELECTRIC_GEAR: "gear", ELECTRIC_THROTTLE: "throttle",
-    ELECTRIC_BRAKE: "brake", ELECTRIC_STEER: "steer", ELECTRIC_WHEEL_SPEED: "wheel_speed",
+    ELECTRIC_BRAKE: "brake", ELECTRIC_STEER: "steer", ELECTRIC_WHEEL_SPEED: "wheel_speed", ELECTRIC_VX: "vx",
+    ELECTRIC_VY: "vy", ELECTRIC_YAW_RATE: "yaw_rate",
 })  # fmt: skip
 
 
 def _pack_electrics(state: Any) -> tuple[np.ndarray, ...]:
     """``electrics``: the attributes ``_ELECTRIC_FIELDS`` names, in row order (as :func:`_pack_cars`)."""
     s = state
-    return s.pitch, s.rpm, s.gear, s.throttle, s.brake, s.steer, s.wheel_speed
+    return s.pitch, s.rpm, s.gear, s.throttle, s.brake, s.steer, s.wheel_speed, s.vx, s.vy, s.yaw_rate
 
 
 # Rows of ``lidar``, the LiDAR's grid and rays (:func:`~racekit.sensors.lidar.cast_car`'s arguments).
@@ -191,6 +209,21 @@ LIDAR_COS = 8  # (R,) cos and sin of the ray angles relative to the heading (R =
 LIDAR_SIN = 9
 LIDAR_RANGE = 10  # m
 LIDAR_SCALE = 11  # float32, multiplies the distances
+
+# Rows of ``ahead``, the track-ahead block's table and reach (:class:`FusedAhead`).
+AHEAD_TABLE = 0  # (M, C) float64 values every AHEAD_STEP metres of centre line, a column per channel (CHANNEL_*)
+AHEAD_STEP = 1  # m
+AHEAD_LENGTH = 2  # the track's length, m
+AHEAD_HORIZON_M = 3  # the reach: max(min_m, horizon_m + horizon_s * speed), m
+AHEAD_HORIZON_S = 4
+AHEAD_MIN_M = 5
+AHEAD_FRACTIONS = 6  # (P,) the points' shares of the reach
+
+# Channels of the track-ahead table.
+CHANNEL_CURVATURE = 0  # signed curvature of the centre line, 1/m
+CHANNEL_W_LEFT = 1  # road width left of the centre line, m
+CHANNEL_W_RIGHT = 2
+CHANNEL_ELEVATION = 3  # elevation, m (read relative to the car's: the value ahead minus the value at the car)
 
 # Rows of ``tables``, the plan's op and parameter tables (see FusedPlan.__init__).
 TABLE_OPS = 0  # (_N_OPS_ROWS, max(D, T, K)) int64 op codes, rows OPS_*
@@ -254,6 +287,68 @@ class FusedLidar:
 
 
 @dataclass(frozen=True, eq=False)
+class FusedAhead:
+    """The centre line ahead of a car, sampled at points spread over a reach that grows with speed.
+
+    Point ``p`` lies ``reach * fractions[p]`` metres ahead along the centre line, where ``reach = max(min_m,
+    horizon_m + horizon_s * speed)``; a value there is the linear interpolation of ``table``'s channel between its
+    samples (every ``step`` metres, periodic), as :func:`ahead_values` computes it.
+
+    Args:
+        table: ``(M, C)`` channel values (``CHANNEL_*``) every ``step`` metres from the start line.
+        step: m.
+        length: the track's length, m (``M * step``).
+        horizon_m, horizon_s, min_m: the reach.
+        fractions: ``(P,)`` the points' shares of the reach.
+    """
+
+    table: np.ndarray
+    step: float
+    length: float
+    horizon_m: float
+    horizon_s: float
+    min_m: float
+    fractions: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class AheadColumn:
+    """One observation column of a :class:`FusedAhead`: ``float32(value * scale)`` of ``channel`` at ``point``.
+
+    Args:
+        ahead: the block.
+        point: index into ``ahead.fractions``.
+        channel: ``CHANNEL_*``.
+        scale: multiplies the value.
+    """
+
+    ahead: FusedAhead
+    point: int
+    channel: int
+    scale: float
+
+
+def ahead_values(ahead: FusedAhead, s: np.ndarray, speed: np.ndarray, point: int, channel: int) -> np.ndarray:
+    """``(N,)`` the value of ``channel`` at ``point`` ahead of cars at arc positions ``s`` driving at ``speed``:
+    the numpy twin of :func:`_ahead_value`, the same operations in the same order."""
+    reach = np.maximum(ahead.min_m, ahead.horizon_m + ahead.horizon_s * speed)
+    value = _interpolate(ahead, (s + reach * ahead.fractions[point]) % ahead.length, channel)
+    if channel == CHANNEL_ELEVATION:
+        value = value - _interpolate(ahead, s % ahead.length, channel)
+    return value
+
+
+def _interpolate(ahead: FusedAhead, arc: np.ndarray, channel: int) -> np.ndarray:
+    u = arc / ahead.step
+    floor = np.floor(u)
+    m = ahead.table.shape[0]
+    i0 = floor.astype(np.int64) % m
+    i1 = (i0 + 1) % m
+    column = ahead.table[:, channel]
+    return column[i0] + (u - floor) * (column[i1] - column[i0])
+
+
+@dataclass(frozen=True, eq=False)
 class FusedTerm:
     """A reward term's or termination's op and parameters.
 
@@ -275,7 +370,7 @@ class FusedPlan:
     Build it with :meth:`build`, which returns None unless every component has a ``fused`` description.
 
     Args:
-        columns: per observation column, a FusedColumn or (FusedLidar, ray index).
+        columns: per observation column, a FusedColumn, an AheadColumn or (FusedLidar, ray index).
         low, high: ``(D,)`` observation bounds.
         rewards: (op, when, weight, args) per reward term.
         terminations: (op, kind, penalty, args, state) per termination.
@@ -285,7 +380,7 @@ class FusedPlan:
 
     def __init__(
         self,
-        columns: list[FusedColumn | tuple[FusedLidar, int]],
+        columns: list[FusedColumn | AheadColumn | tuple[FusedLidar, int]],
         low: np.ndarray,
         high: np.ndarray,
         rewards: list[tuple[RewardOp, When, float, tuple[float, ...]]],
@@ -302,6 +397,9 @@ class FusedPlan:
             if isinstance(col, FusedColumn):
                 self.ops[OPS_SOURCE, c] = col.source
                 self.params[c, :2] = col.divisor, col.scale
+            elif isinstance(col, AheadColumn):
+                self.ops[OPS_SOURCE, c] = Source.AHEAD
+                self.params[c, :3] = col.point, col.channel, col.scale
             else:
                 self.ops[OPS_SOURCE, c] = Source.LIDAR
                 self.params[c, 0] = col[1]
@@ -335,6 +433,18 @@ class FusedPlan:
             LIDAR_COS: np.ascontiguousarray(np.cos(angles)), LIDAR_SIN: np.ascontiguousarray(np.sin(angles)),
             LIDAR_RANGE: range_m, LIDAR_SCALE: np.float32(scale),
         })  # fmt: skip
+        aheads = {id(col.ahead): col.ahead for col in columns if isinstance(col, AheadColumn)}
+        if len(aheads) > 1:
+            raise ValueError("a fused plan reads at most one track-ahead block")
+        ahead = next(iter(aheads.values()), None)
+        if ahead is None:
+            ahead = FusedAhead(np.zeros((1, 4)), 1.0, 1.0, 0.0, 0.0, 0.0, np.zeros(1))
+        self._ahead = _in_row_order({
+            AHEAD_TABLE: np.ascontiguousarray(ahead.table, dtype=np.float64), AHEAD_STEP: float(ahead.step),
+            AHEAD_LENGTH: float(ahead.length), AHEAD_HORIZON_M: float(ahead.horizon_m),
+            AHEAD_HORIZON_S: float(ahead.horizon_s), AHEAD_MIN_M: float(ahead.min_m),
+            AHEAD_FRACTIONS: np.ascontiguousarray(ahead.fractions, dtype=np.float64),
+        })  # fmt: skip
         self._tables = _in_row_order({
             TABLE_OPS: self.ops, TABLE_PARAMS: self.params, TABLE_BOUNDS: self.bounds, TABLE_COUNTS: self.counts,
             TABLE_N_COLUMNS: d, TABLE_N_REWARDS: n_rewards, TABLE_N_TERMINATIONS: k,
@@ -346,8 +456,9 @@ class FusedPlan:
     def build(cls, observers: list[Any], rewards: list[Any], terminations: list[Any], n: int) -> FusedPlan | None:
         """The plan for these components (the env's, in config order), or None if any has no ``fused``
         description or the observation has more than one LiDAR."""
-        columns: list[FusedColumn | tuple[FusedLidar, int]] = []
+        columns: list[FusedColumn | AheadColumn | tuple[FusedLidar, int]] = []
         lidar: FusedLidar | None = None
+        aheads: set[int] = set()
         for observer in observers:
             fused = getattr(observer, "fused", None)
             if isinstance(fused, FusedLidar):
@@ -356,6 +467,9 @@ class FusedPlan:
                 lidar = fused
                 columns += [(fused, j) for j in range(fused.angles.shape[0])]
             elif isinstance(fused, tuple) and len(fused) == observer.size:
+                aheads |= {id(col.ahead) for col in fused if isinstance(col, AheadColumn)}
+                if len(aheads) > 1:
+                    return None
                 columns += list(fused)
             else:
                 return None
@@ -398,15 +512,15 @@ class FusedPlan:
             obs, reward, code: the outputs.
         """
         cars, electrics, distance_before = _pack_cars(after), _pack_electrics(state), before.distance
-        lidar, tables, scratch = self._lidar, self._tables, self.scratch
+        lidar, ahead, tables, scratch = self._lidar, self._ahead, self._tables, self.scratch
         if self.parallel:
             return int(_step_parallel(
-                cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, tables, scratch, obs,
-                reward, code,
+                cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, ahead, tables, scratch,
+                obs, reward, code,
             ))  # fmt: skip
         return int(_evaluate(
-            self._all, True, cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, tables,
-            scratch, obs, reward, code,
+            self._all, True, cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, ahead,
+            tables, scratch, obs, reward, code,
         ))  # fmt: skip
 
     def observe(self, rows: np.ndarray, snap: Any, state: Any, obs: np.ndarray) -> None:
@@ -416,7 +530,7 @@ class FusedPlan:
         # function for both, not two: compiling costs seconds on a cold cache).
         _evaluate(
             np.ascontiguousarray(rows, dtype=np.int64), False, _pack_cars(snap), _pack_electrics(state), snap.distance,
-            zeros, zeros, zeros, no_steps, self._lidar, self._tables, self.scratch, obs, zeros, no_steps,
+            zeros, zeros, zeros, no_steps, self._lidar, self._ahead, self._tables, self.scratch, obs, zeros, no_steps,
         )  # fmt: skip
 
 
@@ -433,6 +547,7 @@ def _observe_car(
     cars: tuple[np.ndarray, ...],
     electrics: tuple[np.ndarray, ...],
     lidar: tuple[Any, ...],
+    ahead: tuple[Any, ...],
     tables: tuple[Any, ...],
     scratch: np.ndarray,
     obs: np.ndarray,
@@ -444,6 +559,7 @@ def _observe_car(
         cars: the snapshot's ``(N,)`` arrays, rows ``CAR_*``.
         electrics: the backend state's ``(N,)`` arrays, rows ``ELECTRIC_*``.
         lidar: the LiDAR's grid and rays, rows ``LIDAR_*``.
+        ahead: the track-ahead table and reach, rows ``AHEAD_*``.
         tables: the plan's tables, rows ``TABLE_*``.
         scratch: ``(N, R)`` float32 LiDAR distances.
         obs: ``(N, D)`` float32 output.
@@ -461,6 +577,10 @@ def _observe_car(
         if src == Source.LIDAR:  # observations.lidar
             # float32 x float32, as the component's numpy
             value = scratch[i, int(params[c, 0])] * lidar[LIDAR_SCALE]
+        elif src == Source.AHEAD:  # observations.track_ahead (fused.ahead_values)
+            point, channel = int(params[c, 0]), int(params[c, 1])
+            raw = _ahead_value(ahead, cars[CAR_S][i], cars[CAR_SPEED][i], point, channel)
+            value = np.float32(raw * params[c, 2])
         else:
             if src == Source.HEADING_ERROR:  # observations.heading_error
                 raw = cars[CAR_HEADING_ERROR][i]
@@ -480,8 +600,16 @@ def _observe_car(
                 raw = electrics[ELECTRIC_BRAKE][i]
             elif src == Source.STEER:  # the field `steering`: divided by the maximum steering angle
                 raw = electrics[ELECTRIC_STEER][i]
-            else:  # Source.WHEEL_SPEED
+            elif src == Source.WHEEL_SPEED:
                 raw = electrics[ELECTRIC_WHEEL_SPEED][i]
+            elif src == Source.OFFSET:  # observations.track_ahead, the car's columns from here to YAW_RATE
+                raw = cars[CAR_OFFSET][i]
+            elif src == Source.VX:
+                raw = electrics[ELECTRIC_VX][i]
+            elif src == Source.VY:
+                raw = electrics[ELECTRIC_VY][i]
+            else:  # Source.YAW_RATE
+                raw = electrics[ELECTRIC_YAW_RATE][i]
             divisor, scale = params[c, 0], params[c, 1]
             value = np.float32((raw / divisor) * scale)
         # np.maximum then np.minimum, NaN kept (both comparisons are false for NaN).
@@ -490,6 +618,32 @@ def _observe_car(
         if value > bounds[BOUND_HIGH, c]:
             value = bounds[BOUND_HIGH, c]
         obs[i, c] = value
+
+
+@numba.njit(cache=True)
+def _ahead_interpolate(table: np.ndarray, step: float, arc: float, channel: int) -> float:  # pragma: no cover
+    """``fused._interpolate`` of one car: ``table``'s ``channel`` at ``arc``, periodic."""
+    u = arc / step
+    floor = math.floor(u)
+    m = table.shape[0]
+    i0 = int(floor) % m
+    i1 = (i0 + 1) % m
+    return table[i0, channel] + (u - floor) * (table[i1, channel] - table[i0, channel])
+
+
+@numba.njit(cache=True)
+def _ahead_value(
+    ahead: tuple[Any, ...], s: float, speed: float, point: int, channel: int
+) -> float:  # pragma: no cover - compiled
+    """:func:`ahead_values` of one car."""
+    reach = ahead[AHEAD_HORIZON_M] + ahead[AHEAD_HORIZON_S] * speed
+    if reach < ahead[AHEAD_MIN_M]:  # np.maximum(min_m, reach); a NaN reach stays NaN
+        reach = ahead[AHEAD_MIN_M]
+    length, table, step = ahead[AHEAD_LENGTH], ahead[AHEAD_TABLE], ahead[AHEAD_STEP]
+    value = _ahead_interpolate(table, step, (s + reach * ahead[AHEAD_FRACTIONS][point]) % length, channel)
+    if channel == CHANNEL_ELEVATION:
+        value = value - _ahead_interpolate(table, step, s % length, channel)
+    return value
 
 
 @numba.njit(cache=True, inline="always")
@@ -588,9 +742,15 @@ def _judge_car(
             value = (distance[i] - distance_before[i]) * per_metre
         elif op == RewardOp.CONSTANT:  # rewards.constant
             value = params[p, 0]
-        else:  # RewardOp.CENTRE_OFFSET: rewards.centre_offset
+        elif op == RewardOp.CENTRE_OFFSET:  # rewards.centre_offset
             per_metre = params[p, 0]
             value = -per_metre * abs(offset[i])
+        elif op == RewardOp.LAP_FINISH:  # rewards.lap_finish: the episode's average speed, on success
+            per_mps = params[p, 0]
+            value = per_mps * (target[i] / elapsed[i]) if kind == Kind.SUCCESS else 0.0
+        else:  # RewardOp.OFF_TRACK_ENERGY: rewards.off_track_energy
+            per_jkg = params[p, 0]
+            value = -per_jkg * (0.5 * (speed[i] * speed[i])) if not on_road[i] else 0.0
         # The weight and `when`, as rewards.RewardTerm.__call__ applies them.
         weight = params[p, PARAM_WEIGHT]
         if weight != 1.0:
@@ -612,6 +772,7 @@ def _evaluate(
     target: np.ndarray,
     steps: np.ndarray,
     lidar: tuple[Any, ...],
+    ahead: tuple[Any, ...],
     tables: tuple[Any, ...],
     scratch: np.ndarray,
     obs: np.ndarray,
@@ -623,7 +784,7 @@ def _evaluate(
     Args:
         rows: the cars.
         judge: evaluate terminations and reward (False: observe only, the judging inputs are placeholders).
-        cars, electrics, lidar, tables, scratch, obs: as in :func:`_observe_car`.
+        cars, electrics, lidar, ahead, tables, scratch, obs: as in :func:`_observe_car`.
         distance_before, steer_rate, elapsed, target, steps, reward, code: as in :func:`_judge_car`.
     """
     ended = 0
@@ -633,7 +794,7 @@ def _evaluate(
             _judge_car(i, cars, distance_before, steer_rate, elapsed, target, steps, tables, reward, code)
             if code[i] >= 0:
                 ended += 1
-        _observe_car(i, cars, electrics, lidar, tables, scratch, obs)
+        _observe_car(i, cars, electrics, lidar, ahead, tables, scratch, obs)
     return ended
 
 
@@ -647,6 +808,7 @@ def _step_parallel(
     target: np.ndarray,
     steps: np.ndarray,
     lidar: tuple[Any, ...],
+    ahead: tuple[Any, ...],
     tables: tuple[Any, ...],
     scratch: np.ndarray,
     obs: np.ndarray,
@@ -657,7 +819,7 @@ def _step_parallel(
     n = cars[CAR_X].shape[0]
     for i in numba.prange(n):
         _judge_car(i, cars, distance_before, steer_rate, elapsed, target, steps, tables, reward, code)
-        _observe_car(i, cars, electrics, lidar, tables, scratch, obs)
+        _observe_car(i, cars, electrics, lidar, ahead, tables, scratch, obs)
     ended = 0
     for i in range(n):
         if code[i] >= 0:

@@ -18,6 +18,7 @@ from racekit.components import fused as fz
 from racekit.components.context import StepContext, World
 from racekit.core.registry import Params, Registry
 from racekit.sensors.lidar import LidarGrid, cast_rays
+from racekit.tracks import Track
 
 
 class ObservationComponent:
@@ -39,7 +40,7 @@ class ObservationComponent:
         low: np.ndarray,
         high: np.ndarray,
         fn: Callable[[StepContext], np.ndarray],
-        fused: tuple[fz.FusedColumn, ...] | fz.FusedLidar | None = None,
+        fused: tuple[fz.FusedColumn | fz.AheadColumn, ...] | fz.FusedLidar | None = None,
     ) -> None:
         self.low = np.asarray(low, dtype=np.float32)
         self.high = np.asarray(high, dtype=np.float32)
@@ -229,3 +230,128 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
     # Noise is drawn from the env's numpy generator, which a compiled kernel cannot share: noisy LiDARs run fn.
     fused = fz.FusedLidar(grid, angles, params.range_m, k) if params.noise_std_m == 0.0 else None
     return ObservationComponent(np.zeros(params.rays), np.full(params.rays, params.range_m * k), fn, fused)
+
+
+class TrackAheadParams(Scaled):
+    """The road ahead along the centre line, and where the car sits on it.
+
+    Args:
+        points: points ahead, spread evenly over the reach (the last one at the reach).
+        horizon_m: the reach's fixed part, m.
+        horizon_s: the reach's part that grows with speed, s (seconds of driving at the current speed); the reach
+            is ``max(min_m, horizon_m + horizon_s * speed)``.
+        min_m: the shortest reach, m (a standing car still sees the first bend).
+        widths: include the road's left and right widths at each point.
+        elevation: include the elevation at each point relative to the car's (``auto``: where the track has
+            elevation).
+        smooth_m: the centre line's curvature is averaged over this arc length first, m (measured centre lines
+            carry kinks); None: twice the track's median vertex spacing.
+        scale_m: with ``normalize``, lengths are divided by this and curvature multiplied by it, m; None: four
+            mean road widths, as the LiDAR (curvature then reads 0.8 in the oval's 60 m bends, widths 0.25).
+    """
+
+    points: int = Field(10, ge=1, le=256)
+    horizon_m: float = Field(0.0, ge=0.0)
+    horizon_s: float = Field(3.0, ge=0.0)
+    min_m: float = Field(20.0, gt=0.0)
+    widths: bool = True
+    elevation: bool | Literal["auto"] = "auto"
+    smooth_m: float | None = Field(None, ge=0.0)
+    scale_m: float | None = Field(None, gt=0.0)
+
+
+# Observation bounds of the track-ahead block's values after scaling (never reached on a drivable road).
+_AHEAD_BOUND = 16.0
+
+
+def _ahead_table(track_: Track, step: float, smooth_m: float) -> np.ndarray:
+    """``(M, 4)`` curvature, widths and elevation every ``step`` metres of ``track_``'s centre line."""
+    arc = np.arange(round(track_.length / step)) * step
+    curvature = track_.curvature_at(arc)
+    if smooth_m > 0.0:
+        # A periodic moving average over smooth_m (an odd number of samples).
+        half = max(round(0.5 * smooth_m / step), 0)
+        if half > 0:
+            kernel = np.ones(2 * half + 1) / (2 * half + 1)
+            padded = np.concatenate([curvature[-half:], curvature, curvature[:half]])
+            curvature = np.convolve(padded, kernel, mode="valid")
+    w_left, w_right = track_.widths_at(arc)
+    return np.stack([curvature, w_left, w_right, track_.elevation_at(arc)], axis=1)
+
+
+@OBSERVATIONS.register("track_ahead", TrackAheadParams)
+def track_ahead(params: TrackAheadParams, world: World) -> ObservationComponent:
+    """The centre line's curvature and the road's widths at points ahead, the car's lateral offset and heading
+    relative to the centre line, its body-frame velocities and yaw rate (elevation ahead where the track has it).
+
+    Columns: offset, heading error, vx, vy, yaw rate, then per point its curvature (and left width, right width,
+    elevation difference). Normalised: lengths / ``scale_m``, curvature x ``scale_m``, heading / pi, velocities /
+    the car's top speed, yaw rate x ``scale_m`` / top speed (a car at its top speed on a curve of curvature k
+    reads like that curvature).
+    """
+    track_, vehicle = world.track, world.vehicle
+    width = float(np.mean(track_.w_left + track_.w_right))
+    scale_m = params.scale_m or 4.0 * width
+    spacing = float(np.median(track_.seg_len))
+    smooth_m = params.smooth_m if params.smooth_m is not None else 2.0 * spacing
+    # Sampled finer than the vertices so that the interpolation adds nothing of its own.
+    step = track_.length / max(math.ceil(track_.length / min(spacing, 1.0)), 8)
+    ahead = fz.FusedAhead(
+        table=_ahead_table(track_, step, smooth_m),
+        step=step,
+        length=track_.length,
+        horizon_m=params.horizon_m,
+        horizon_s=params.horizon_s,
+        min_m=params.min_m,
+        fractions=np.arange(1, params.points + 1) / params.points,
+    )
+    with_elevation = track_.has_elevation if params.elevation == "auto" else params.elevation
+    channels = [fz.CHANNEL_CURVATURE]
+    if params.widths:
+        channels += [fz.CHANNEL_W_LEFT, fz.CHANNEL_W_RIGHT]
+    if with_elevation:
+        channels.append(fz.CHANNEL_ELEVATION)
+    top = vehicle.gearing_top_speed_mps
+    norm = params.normalize
+    length_k = 1.0 / scale_m if norm else 1.0
+    channel_scale = {
+        fz.CHANNEL_CURVATURE: scale_m if norm else 1.0,
+        fz.CHANNEL_W_LEFT: length_k,
+        fz.CHANNEL_W_RIGHT: length_k,
+        fz.CHANNEL_ELEVATION: length_k,
+    }
+    # The car's columns: (source, divisor, scale, low, high) before the points' columns.
+    v_k = 1.0 / top if norm else 1.0
+    car_columns = [
+        (fz.Source.OFFSET, 1.0, length_k, -_AHEAD_BOUND, _AHEAD_BOUND),
+        (fz.Source.HEADING_ERROR, 1.0, 1.0 / math.pi if norm else 1.0, -math.pi, math.pi),
+        (fz.Source.VX, 1.0, v_k, -4.0, 4.0),
+        (fz.Source.VY, 1.0, v_k, -4.0, 4.0),
+        (fz.Source.YAW_RATE, 1.0, scale_m / top if norm else 1.0, -_AHEAD_BOUND, _AHEAD_BOUND),
+    ]
+    fused: list[fz.FusedColumn | fz.AheadColumn] = [fz.FusedColumn(src, div, k) for src, div, k, _, _ in car_columns]
+    low = [lo if norm else -np.inf for *_, lo, _ in car_columns]
+    high = [hi if norm else np.inf for *_, _, hi in car_columns]
+    if norm:  # heading error normalised reads -1..1
+        low[1], high[1] = -1.0, 1.0
+    for point in range(params.points):
+        for channel in channels:
+            fused.append(fz.AheadColumn(ahead, point, channel, channel_scale[channel]))
+            bound = _AHEAD_BOUND if norm else np.inf
+            low.append(0.0 if channel in (fz.CHANNEL_W_LEFT, fz.CHANNEL_W_RIGHT) else -bound)
+            high.append(bound)
+
+    def fn(ctx: StepContext) -> np.ndarray:
+        a, st = ctx.after, ctx.state
+        raw = (a.d, a.heading_error, st.vx, st.vy, st.yaw_rate)
+        out = np.empty((a.s.shape[0], len(fused)))
+        for j, (value, (_, div, k, _, _)) in enumerate(zip(raw, car_columns, strict=True)):
+            out[:, j] = (value / div) * k
+        j = len(car_columns)
+        for point in range(params.points):
+            for channel in channels:
+                out[:, j] = fz.ahead_values(ahead, a.s, a.speed, point, channel) * channel_scale[channel]
+                j += 1
+        return out
+
+    return ObservationComponent(np.array(low), np.array(high), fn, tuple(fused))

@@ -194,3 +194,53 @@ def centre_offset(params: CentreOffsetParams, world: World) -> RewardTerm:
     """-per_metre * |lateral offset from the centre line|."""
     fused = fz.FusedTerm(fz.RewardOp.CENTRE_OFFSET, (params.per_metre,))
     return RewardTerm(params, lambda ctx: -params.per_metre * np.abs(ctx.after.d), fused)
+
+
+class LapFinishParams(TermParams):
+    """A reward for finishing the episode's distance, larger the shorter it took.
+
+    Args:
+        per_mps: reward per m/s of the episode's average speed along the centre line (its target distance over its
+            elapsed time), paid once, on the step that completes it.
+    """
+
+    per_mps: float = Field(1.0, ge=0.0)
+
+
+@REWARDS.register("lap_finish", LapFinishParams)
+def lap_finish(params: LapFinishParams, world: World) -> RewardTerm:
+    """On the step that completes the lap (or the stage's share of it): per_mps x target distance / elapsed time.
+
+    With a progress reward and a time cost this makes the return rank completed laps by lap time even where the
+    discount would blur the time cost of the last seconds."""
+
+    def fn(ctx: StepContext) -> np.ndarray:
+        succeeded = ctx.succeeded if ctx.succeeded is not None else np.zeros(ctx.steps.shape[0], dtype=bool)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(succeeded, params.per_mps * (ctx.target_distance / ctx.elapsed), 0.0)
+
+    return RewardTerm(params, fn, fz.FusedTerm(fz.RewardOp.LAP_FINISH, (params.per_mps,)))
+
+
+class OffTrackEnergyParams(TermParams):
+    """A penalty for leaving the road, scaled by the car's kinetic energy.
+
+    Args:
+        per_jkg: penalty per J/kg of kinetic energy (``v^2 / 2``) on each step the car is off the road.
+    """
+
+    when: Literal["no_failure", "failure", "always"] = "always"
+    per_jkg: float = Field(0.01, ge=0.0)
+
+
+@REWARDS.register("off_track_energy", OffTrackEnergyParams)
+def off_track_energy(params: OffTrackEnergyParams, world: World) -> RewardTerm:
+    """-per_jkg x v^2 / 2 on steps off the road: leaving it fast costs more than leaving it slowly (the Gran
+    Turismo agents' wall penalty). Beside ``off_road`` (which ends the episode) it scales that end by the speed;
+    without it, it is the price of every step off the road."""
+
+    def fn(ctx: StepContext) -> np.ndarray:
+        a = ctx.after
+        return np.where(a.on_road, 0.0, -params.per_jkg * (0.5 * (a.speed * a.speed)))
+
+    return RewardTerm(params, fn, fz.FusedTerm(fz.RewardOp.OFF_TRACK_ENERGY, (params.per_jkg,)))

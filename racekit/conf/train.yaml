@@ -35,6 +35,10 @@ eval:
 checkpoint:
   every_steps: 10000
 
+threads:
+  torch: 1      # torch's threads: small MLPs gain nothing from more, and stall when a neighbour holds a core
+  numba: null   # the simulator's parallel kernels: all cores for n_envs >= 64, else 1 (sweeps side by side: 1)
+
 log:
   tensorboard: true
   csv: true

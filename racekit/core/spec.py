@@ -56,6 +56,12 @@ class RandomStart(Section):
             further on than the one before (a round robin; AWS DeepRacer: 0.05). The env counts the episodes it
             places, all cars together. None: uniform draw.
         offset_fraction: where the round robin's first episode starts, share of a lap from the start line.
+        from_plan: start on the physical limit's plan instead of the centre line: at a point of the ``T_ref``
+            racing line drawn uniformly, with the plan's heading and lateral position, at the plan's speed times
+            ``plan_speed`` (``lateral_m`` and ``heading_deg`` then jitter around the plan's pose; ``speed_mps`` is
+            not used). The agent meets limit speeds from its first steps. The runner hands the env the plan.
+        plan_speed: the share of the plan's speed a plan start gets: a number, or ``[low, high]`` drawn per episode.
+        standing_share: the share of episodes that start as evaluation laps do: at the start line, centred, at rest.
     """
 
     enabled: bool = True
@@ -64,13 +70,26 @@ class RandomStart(Section):
     speed_mps: float | tuple[float, float] = 0.0
     advance_fraction: float | None = Field(None, ge=0.0, lt=1.0)
     offset_fraction: float = Field(0.0, ge=0.0, lt=1.0)
+    from_plan: bool = False
+    plan_speed: float | tuple[float, float] = 1.0
+    standing_share: float = Field(0.0, ge=0.0, le=1.0)
 
     @model_validator(mode="after")
     def _speeds(self) -> RandomStart:
         low, high = self.speed_range
         if not 0.0 <= low <= high:
             raise ValueError(f"speed_mps must be >= 0, or [low, high] with 0 <= low <= high (got {self.speed_mps})")
+        low, high = self.plan_speed_range
+        if not 0.0 <= low <= high <= 2.0:
+            raise ValueError(f"plan_speed must be in [0, 2], or [low, high] within it (got {self.plan_speed})")
         return self
+
+    @property
+    def plan_speed_range(self) -> tuple[float, float]:
+        """(low, high) of the share of the plan's speed."""
+        if isinstance(self.plan_speed, tuple):
+            return self.plan_speed
+        return (self.plan_speed, self.plan_speed)
 
     @property
     def speed_range(self) -> tuple[float, float]:
@@ -154,6 +173,22 @@ class LogSettings(Section):
     progress_bar: bool = True
 
 
+class ThreadSettings(Section):
+    """Threads of one run (:mod:`racekit.run.threads`). A sweep's members run side by side on one machine, so a run
+    takes few threads by default: a thread that waits for a core held by a neighbour stalls its whole team (torch
+    at 2 threads beside one busy process measured 7 SAC steps/s against 39 at 1).
+
+    Args:
+        torch: torch's intra-op threads. 1 (default): SAC's and PPO's small MLPs gain nothing from a second thread
+            and lose most of their speed when it is contended.
+        numba: threads of the simulator's parallel kernels (big batches only). None (default): every core this
+            process may use when ``n_envs`` >= 64, else 1. Sweep members side by side: set 1 (or cores / members).
+    """
+
+    torch: int = Field(1, ge=1, le=1024)
+    numba: int | None = Field(None, ge=1, le=1024)
+
+
 class Component(BaseModel):
     """A validated component section: its registry type name and validated parameters."""
 
@@ -184,6 +219,7 @@ class ExperimentSpec(Section):
     eval: EvalSettings = EvalSettings()
     checkpoint: CheckpointSettings = CheckpointSettings()
     log: LogSettings = LogSettings()
+    threads: ThreadSettings = ThreadSettings()
     backend: Component
     track: Component
     vehicle: Any
@@ -207,6 +243,7 @@ _STRUCTURAL = {
     "eval",
     "checkpoint",
     "log",
+    "threads",
 }
 
 

@@ -9,6 +9,7 @@ rewards and terminations on whole arrays.
 from __future__ import annotations
 
 import itertools
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,7 @@ from racekit.components.observations import OBSERVATIONS
 from racekit.components.rewards import REWARDS
 from racekit.components.terminations import TERMINATIONS
 from racekit.core.spec import ExperimentSpec, RandomStart
+from racekit.envs.start_plan import StartPlan
 from racekit.tracks import TRACKS, Track
 
 # The kind codes as plain ints: numpy compares an array with an IntEnum member about 3x slower than with an int.
@@ -114,6 +116,8 @@ class RaceCore:
         self.action_space = self.action_map.space
         self.rng = np.random.default_rng(seed)
         self._starts = 0  # episodes placed so far, for RandomStart.advance_fraction
+        self.start_plan: StartPlan | None = None  # random_start.from_plan's poses (set_start_plan)
+        self._warned_no_plan = False
         first = spec.curriculum.stages[0]
         self.set_stage(first.fraction, first.increment, first.final_fraction, spec.curriculum.random_start)
         self.learning_starts = spec.curriculum.learning_starts
@@ -166,6 +170,11 @@ class RaceCore:
         self.random_start = random_start if random_start is not None else RandomStart(enabled=False)
         self.world.shared["stage"] = {"fraction": fraction, "random_start": random_start}
 
+    def set_start_plan(self, plan: StartPlan | None) -> None:
+        """The poses and speeds that ``random_start.from_plan`` draws training starts from (None: none; such
+        starts then fall back to the centre line, with a warning)."""
+        self.start_plan = plan
+
     # -- reset -------------------------------------------------------------------------------------------------
 
     def reset(self, index: np.ndarray | None = None, seed: int | None = None) -> np.ndarray:
@@ -215,6 +224,17 @@ class RaceCore:
 
     def _place(self, idx: np.ndarray) -> None:
         track, rs, k = self.track, self.random_start, idx.size
+        plan = self.start_plan if (rs.enabled and rs.from_plan) else None
+        if rs.enabled and rs.from_plan and plan is None and not self._warned_no_plan:
+            warnings.warn(
+                "curriculum.random_start.from_plan: no plan was handed to the env (set_start_plan); starting on "
+                "the centre line instead",
+                stacklevel=2,
+            )
+            self._warned_no_plan = True
+        if plan is not None:
+            self._place_on_plan(idx, plan, rs)
+            return
         if rs.enabled and rs.advance_fraction is not None:
             # Round robin: each new episode starts advance_fraction of a lap further on than the one before.
             count = self._starts + np.arange(k)
@@ -236,6 +256,13 @@ class RaceCore:
             yaw = heading + np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
         low, high = rs.speed_range
         speed = self.rng.uniform(low, high, k) if (rs.enabled and high > low) else np.full(k, low)
+        self._finish_place(idx, x, y, yaw, speed, seg0)
+
+    def _finish_place(
+        self, idx: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray, seg0: np.ndarray
+    ) -> None:
+        """Put cars ``idx`` there and start their episodes."""
+        track = self.track
         self.backend.place(idx, x, y, yaw, speed)
         self.action_map.reset(idx)
         self.steps[idx] = 0
@@ -246,6 +273,27 @@ class RaceCore:
         # The start's own segment is the hint: a local search, not a global one (and right on a figure-of-eight).
         restart(self.snap, track, self.backend.state, idx, seg0, self._window_m)
         self._update_grade(idx)
+
+    def _place_on_plan(self, idx: np.ndarray, plan: StartPlan, rs: RandomStart) -> None:
+        """Cars ``idx`` at plan points drawn uniformly, jittered by ``lateral_m`` and ``heading_deg``, at a share of
+        the plan's speed; ``standing_share`` of them at the start line at rest instead."""
+        track, k = self.track, idx.size
+        j = self.rng.integers(0, len(plan), k)
+        x, y, yaw, seg0 = plan.x[j].copy(), plan.y[j].copy(), plan.yaw[j].copy(), plan.segment[j].copy()
+        low, high = rs.plan_speed_range
+        speed = plan.speed[j] * (self.rng.uniform(low, high, k) if high > low else low)
+        if rs.lateral_m > 0.0:
+            shift = self.rng.uniform(-rs.lateral_m, rs.lateral_m, k)
+            x, y = x - shift * np.sin(yaw), y + shift * np.cos(yaw)
+        if rs.heading_deg > 0.0:
+            yaw = yaw + np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
+        if rs.standing_share > 0.0:
+            standing = self.rng.random(k) < rs.standing_share
+            if np.count_nonzero(standing):
+                points, heading, _, _, seg_start = track.frame_at(np.zeros(int(np.count_nonzero(standing))))
+                x[standing], y[standing], yaw[standing] = points[:, 0], points[:, 1], heading
+                seg0[standing], speed[standing] = seg_start, 0.0
+        self._finish_place(idx, x, y, yaw, speed, seg0)
 
     def _update_grade(self, idx: np.ndarray | slice) -> None:
         """Backends without elevation of their own read the road grade under each car (signed by direction)."""
@@ -319,12 +367,13 @@ class RaceCore:
                 code_or_none[fired] = k
             ctx.terminated_by[name] = fired
         if code_or_none is None:
-            ctx.failed, ctx.truncated, ctx.any_ended = self._none, self._none, False
+            ctx.failed, ctx.truncated, ctx.succeeded, ctx.any_ended = self._none, self._none, self._none, False
             reward = np.zeros(n)
         else:
             ended_mask = code_or_none >= 0
             kind = self._kinds[code_or_none]
             ctx.failed, ctx.truncated = ended_mask & (kind == _FAILURE), ended_mask & (kind == _TRUNCATION)
+            ctx.succeeded = ended_mask & (kind == _SUCCESS)
             ctx.any_ended = bool(np.count_nonzero(ctx.failed | ctx.truncated))
             reward = np.where(ended_mask, self._penalties[code_or_none], 0.0)
         for reward_term in self.rewards:

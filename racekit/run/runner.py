@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
@@ -30,8 +29,10 @@ from racekit.envs.vec_env import RaceVecEnv
 from racekit.run.checkpoints import Progress, atomic_write, remove_stale
 from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
+from racekit.run.plan_hook import start_plan_for
 from racekit.run.rundir import RunDir
 from racekit.run.summary import EvalSummary, SummaryExtras
+from racekit.run.threads import configure_threads
 from racekit.tracks import Track
 
 EPISODE_FIELDS = ["stage", "step", "fraction", "reward", "length", "completion", "lap_time", "termination"]
@@ -174,7 +175,7 @@ def train(
         on_stage_end: called with the stage's index and model after each stage is saved (``racekit tune`` reports
             an intermediate value there and may stop the run by raising).
     """
-    torch.set_num_threads(max(1, min(torch.get_num_threads(), 2)))
+    print(configure_threads(spec).line(), flush=True)
     run = RunDir(run_dir)
     run.models.mkdir(parents=True, exist_ok=True)
     run.logs.mkdir(parents=True, exist_ok=True)
@@ -191,6 +192,15 @@ def train(
     raw_env = RaceVecEnv(spec, spec.n_envs, seed=spec.seed)
     env = VecMonitor(raw_env)
     track = raw_env.core.track  # built once: the selection laps and the evaluation drive the same one
+    if spec.curriculum.random_start.enabled and spec.curriculum.random_start.from_plan:
+        plan = start_plan_for(spec, track)
+        raw_env.core.set_start_plan(plan)
+        print(
+            f"racekit: training starts on the limit's plan ({len(plan)} points)"
+            if plan is not None
+            else "racekit: no plan of the limit for this backend: training starts on the centre line",
+            flush=True,
+        )
     model: BaseAlgorithm | None = None
 
     def save_checkpoint(model: BaseAlgorithm, stage: int) -> None:

@@ -30,6 +30,16 @@ SPECS = {
     ],
     # Walls: damage ends episodes; the progress reward.
     "walls": ["termination=walls", "backend.barriers.enabled=true", "reward=progress", *SHORT],
+    # The racing formulation: the road ahead (raw SI here), lap-finish and kinetic-energy terms, short laps.
+    "racing": [
+        "observation=track_ahead",
+        "reward=racing",
+        "termination=racing",
+        "action=direct",
+        *SHORT,
+        "+observation.track_ahead.normalize=false",
+        "curriculum.stages=[{fraction: 0.03, steps: 9}]",
+    ],
 }
 
 
@@ -105,6 +115,7 @@ def test_each_family_of_row_names_numbers_its_packed_tuple() -> None:
         "CAR_": fz._pack_cars(core.snap),
         "ELECTRIC_": fz._pack_electrics(core.backend.state),
         "LIDAR_": plan._lidar,
+        "AHEAD_": plan._ahead,
         "TABLE_": plan._tables,
     }
     for prefix, values in packed.items():
