@@ -14,6 +14,7 @@ from pydantic import Field
 from racekit.backends.base import CarState, Controls
 from racekit.components.context import World
 from racekit.core.registry import Params, Registry
+from racekit.vehicles.params import GRAVITY
 
 
 class ActionMap:
@@ -151,3 +152,59 @@ class ThrottleSteer(ActionMap):
 def throttle_steer(params: Params, world: World, n: int) -> ActionMap:
     """Box(2) throttle/brake and steering angle (fraction of full lock)."""
     return ThrottleSteer(params, world, n)
+
+
+class GripParams(Params):
+    """The grip action space.
+
+    Args:
+        grip_share: the lateral action's full scale as a share of the tyres' grip (``mu * g``); above 1 the
+            policy can ask for more than the tyres give (and slide).
+        min_speed_mps: below this speed the lateral action maps to the steering lock (the grip limit of a
+            near-standing car is the lock).
+    """
+
+    grip_share: float = Field(1.0, gt=0.0, le=2.0)
+    min_speed_mps: float = Field(1.0, gt=0.0)
+
+
+class ThrottleGrip(ActionMap):
+    """Box(2) in [-1, 1]: throttle (negative = brake) and lateral acceleration as a share of the grip.
+
+    The lateral action ``a`` asks for the path curvature ``a * k_max(v)``, ``k_max(v) = min(tan(lock) / L,
+    grip_share * mu * g / v^2)``, and steers the kinematic angle ``atan(L * curvature)`` for it. Full scale is
+    then the car's cornering limit at every speed: exploring at 40 m/s no longer means full lock, and the policy's
+    output reads as "how much of the grip", which is what a racing driver modulates.
+    """
+
+    def __init__(self, params: GripParams, world: World, n: int) -> None:
+        super().__init__(world, n)
+        self.space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        vehicle = world.vehicle
+        self.wheelbase = vehicle.wheelbase_m
+        self.max_steer = vehicle.max_steer_rad
+        self.lock_curvature = float(np.tan(self.max_steer) / self.wheelbase)
+        self.grip = params.grip_share * vehicle.tyres.mu * GRAVITY
+        self.min_speed = params.min_speed_mps
+        self.previous = np.zeros(n)
+
+    def reset(self, index: np.ndarray) -> None:
+        self.previous[index] = 0.0
+
+    def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
+        assert self.state is not None, "bind() the action space to the backend's state first"
+        a = _unit(np.asarray(actions, dtype=np.float64).reshape(self.n, 2))
+        throttle, brake = _pedals(a[:, 0])
+        speed = np.maximum(np.abs(self.state.vx), self.min_speed)
+        k_max = np.minimum(self.lock_curvature, self.grip / (speed * speed))
+        steer = np.minimum(np.maximum(np.arctan(self.wheelbase * a[:, 1] * k_max), -self.max_steer), self.max_steer)
+        fraction = steer / self.max_steer
+        rate = (fraction - self.previous) / 2.0
+        self.previous = fraction
+        return Controls(throttle=throttle, brake=brake, steer=steer), rate
+
+
+@ACTIONS.register("throttle_grip", GripParams)
+def throttle_grip(params: GripParams, world: World, n: int) -> ActionMap:
+    """Box(2) throttle/brake and lateral acceleration as a share of the tyres' grip at the current speed."""
+    return ThrottleGrip(params, world, n)

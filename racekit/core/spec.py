@@ -32,9 +32,12 @@ class Section(BaseModel):
 class Budget(Section):
     """Args:
     steps: cap on the run's total env steps; the curriculum's stages are scaled in proportion (None: as
-        configured)."""
+        configured).
+    wall_s: stop training after this many seconds of wall time (the learning benchmark's budget), then save and
+        evaluate as at the end of the last stage; None: no limit. Results then depend on the machine's speed."""
 
     steps: int | None = Field(None, ge=1)
+    wall_s: float | None = Field(None, gt=0.0)
 
 
 class EnvSettings(Section):

@@ -154,6 +154,11 @@ class RunDir:
         """``logs/episodes.csv``: one row per training episode."""
         return self.logs / "episodes.csv"
 
+    @property
+    def selection_laps(self) -> Path:
+        """``logs/selection_laps.csv``: one row per lap selection's evaluation lap (the learning curve)."""
+        return self.logs / "selection_laps.csv"
+
     def stage_log(self, stage: int, resumed: int = 0) -> Path:
         """``logs/stage_<i>`` (``logs/stage_<i>_resumed<k>`` after the k-th resume): SB3's CSV and TensorBoard."""
         return self.logs / f"stage_{stage}{f'_resumed{resumed}' if resumed else ''}"

@@ -36,6 +36,9 @@ from racekit.run.threads import configure_threads
 from racekit.tracks import Track
 
 EPISODE_FIELDS = ["stage", "step", "fraction", "reward", "length", "completion", "lap_time", "termination"]
+# logs/selection_laps.csv: env steps, wall seconds since training started (this session's), the lap's completion
+# and lap time (empty: not completed).
+SELECTION_FIELDS = ["step", "wall_s", "completion", "lap_time_s"]
 
 
 class EpisodeLog(BaseCallback):
@@ -100,6 +103,20 @@ class Checkpointer(BaseCallback):
         return True
 
 
+class WallClock(BaseCallback):
+    """Stops training once ``budget.wall_s`` seconds have passed since ``started``."""
+
+    def __init__(self, started: float, wall_s: float) -> None:
+        super().__init__()
+        self.started, self.wall_s, self.expired = started, wall_s, False
+
+    def _on_step(self) -> bool:
+        if time.time() - self.started >= self.wall_s:
+            self.expired = True
+            return False
+        return True
+
+
 class BestLap(BaseCallback):
     """Every ``every`` env steps, drives one evaluation lap and keeps the best model as ``best.zip``.
 
@@ -111,9 +128,11 @@ class BestLap(BaseCallback):
         track: ``spec``'s track, already built.
     """
 
-    def __init__(self, spec: ExperimentSpec, run: RunDir, progress: Progress, every: int, track: Track) -> None:
+    def __init__(
+        self, spec: ExperimentSpec, run: RunDir, progress: Progress, every: int, track: Track, started: float
+    ) -> None:
         super().__init__()
-        self.spec, self.run, self.progress, self.every = spec, run, progress, every
+        self.spec, self.run, self.progress, self.every, self.started = spec, run, progress, every, started
         self.env = lap_env(spec, track=track)
 
     def _on_training_start(self) -> None:
@@ -125,6 +144,16 @@ class BestLap(BaseCallback):
         self.last = self.num_timesteps
         policy = model_policy(self.model, self.spec.eval.deterministic)
         record = run_episodes(self.spec, policy, 1, env=self.env)[0]
+        new = not self.run.selection_laps.exists()
+        with open(self.run.selection_laps, "a", newline="") as handle:
+            writer = csv.writer(handle)
+            if new:
+                writer.writerow(SELECTION_FIELDS)
+            lap = record["lap_time_s"]
+            writer.writerow([
+                self.num_timesteps, f"{time.time() - self.started:.1f}", f"{record['completion']:.4f}",
+                "" if lap is None else f"{lap:.3f}",
+            ])  # fmt: skip
         best = self.progress.best
         if best is None or lap_score(record) > lap_score(best):
             atomic_write(self.run.best, self.model.save, suffix=".zip")
@@ -258,7 +287,10 @@ def train(
                 Checkpointer(functools.partial(save_checkpoint, stage=i), spec.checkpoint.every_steps),
             ]
             if spec.eval.select_every_steps and stage.fraction >= 1.0:
-                callbacks.append(BestLap(spec, run, progress, spec.eval.select_every_steps, track))
+                callbacks.append(BestLap(spec, run, progress, spec.eval.select_every_steps, track, started))
+            clock = WallClock(started, spec.budget.wall_s) if spec.budget.wall_s else None
+            if clock is not None:
+                callbacks.append(clock)
             try:
                 model.learn(
                     total_timesteps=remaining,
@@ -281,6 +313,9 @@ def train(
         remove_stale(run, set())
         if on_stage_end is not None:
             on_stage_end(i, model)
+        if remaining > 0 and clock is not None and clock.expired:
+            print(f"racekit: budget.wall_s={spec.budget.wall_s:g} s reached at {model.num_timesteps} steps", flush=True)
+            break
 
     if model is None:  # every stage was already done: the run is being re-evaluated
         model = load_model(entry, run.stage_model(len(stages) - 1), env, spec.device)

@@ -27,6 +27,7 @@ from racekit.core.config import load_spec
 from racekit.core.errors import ConfigError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs import RaceCore, RaceEnv, RaceVecEnv
+from racekit.tools.learning_bench import main as learning_main
 from racekit.tracks.angles import wrap_angle
 
 
@@ -300,7 +301,10 @@ def format_results(r: dict[str, Any]) -> str:
 
 
 def main(args: list[str]) -> int:
-    """``racekit bench [track=NAME] [seconds=S] [quick=true] [out=FILE]``."""
+    """``racekit bench [track=NAME] [seconds=S] [quick=true] [out=FILE]``, or ``racekit bench learning ...``
+    (:mod:`racekit.tools.learning_bench`)."""
+    if args and args[0] == "learning":
+        return learning_main(args[1:])
     options: dict[str, str] = {}
     for arg in args:
         key, sep, value = arg.partition("=")

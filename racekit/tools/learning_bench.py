@@ -1,0 +1,273 @@
+"""``racekit bench learning``: how fast presets learn to lap near the limit, over seeds, in wall time and env steps.
+
+Each preset trains once per seed, one run at a time (runs side by side would share the cores and time each other),
+for a fixed wall-clock budget (``budget.wall_s``), with a lap selection every ``select_every`` env steps. The
+selection laps are the learning curve: the ratio of the best deterministic lap from rest so far to ``T_ref``, the
+lap the run would keep (:class:`racekit.run.runner.BestLap`). The benchmark writes, into ``out``:
+
+- ``runs/<preset>/seed<k>/``: every run directory, as ``racekit train`` writes it;
+- ``learning.csv``: every selection lap of every run (preset, seed, step, wall_s, completion, lap_time_s, ratio);
+- ``learning.md``: a table per preset (each seed's final evaluation and best selection lap, then the median);
+- ``learning_wall.png`` and ``learning_steps.png``: the median and range over seeds of the best ratio so far
+  against wall time and against env steps, with ``T_ref`` (1.0) and the classical baseline's ratio as lines.
+
+The machine's load average is recorded beside the results; a figure is comparable only with one measured on the
+same machine at the same load.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from racekit.core.errors import ConfigError
+from racekit.run.rundir import RunDir
+
+# Preset name -> the overrides that select it ("default": `racekit train` as it ships).
+BUILTIN_PRESETS: dict[str, list[str]] = {
+    "default": [],
+    "racing": ["experiment=racing"],
+    "thesis": ["experiment=thesis"],
+}
+
+
+@dataclass
+class RunResult:
+    """One preset x seed.
+
+    Args:
+        preset, seed: which run.
+        laps: ``(step, wall_s, completion, lap_time_s or None)`` per selection lap.
+        final: the final evaluation's summary (``summary.json``).
+    """
+
+    preset: str
+    seed: int
+    laps: list[tuple[int, float, float, float | None]]
+    final: dict[str, Any]
+
+    @property
+    def t_ref(self) -> float | None:
+        value = self.final.get("t_ref_s")
+        return float(value) if value else None
+
+
+def preset_overrides(name: str) -> list[str]:
+    """The overrides of preset ``name``: a built-in name, ``experiment=X`` for any experiment, or ``a+b`` joined
+    override lists separated by ``+`` (``racing+reward=progress``)."""
+    parts = name.split("+")
+    head = parts[0]
+    base = BUILTIN_PRESETS.get(head, [f"experiment={head}"] if "=" not in head else [head])
+    return base + parts[1:]
+
+
+def _train(preset: str, seed: int, out: Path, wall_s: float, track: str | None, every: int, extra: list[str]) -> Path:
+    run_dir = out / "runs" / preset / f"seed{seed}"
+    overrides = [
+        *preset_overrides(preset), *([f"track={track}"] if track else []), f"seed={seed}", f"budget.wall_s={wall_s}",
+        f"eval.select_every_steps={every}", "log.tensorboard=false", "log.progress_bar=false",
+        f"hydra.run.dir={run_dir}", *extra,
+    ]  # fmt: skip
+    if (RunDir(run_dir).eval.summary).exists():
+        print(f"racekit bench learning: {run_dir} is done, kept", flush=True)
+        return run_dir
+    run_dir.mkdir(parents=True, exist_ok=True)
+    print(f"racekit bench learning: {preset} seed {seed}: racekit train {' '.join(overrides)}", flush=True)
+    with open(run_dir / "bench.log", "w") as log:
+        code = subprocess.call([sys.executable, "-m", "racekit.tools.cli", "train", *overrides], stdout=log, stderr=log)
+    if code != 0:
+        raise ConfigError(f"racekit bench learning: {preset} seed {seed} failed (exit {code}); see {run_dir}/bench.log")
+    return run_dir
+
+
+def _read(preset: str, seed: int, run_dir: Path) -> RunResult:
+    run = RunDir(run_dir)
+    laps: list[tuple[int, float, float, float | None]] = []
+    if run.selection_laps.exists():
+        with open(run.selection_laps) as handle:
+            for row in csv.DictReader(handle):
+                lap = float(row["lap_time_s"]) if row["lap_time_s"] else None
+                laps.append((int(row["step"]), float(row["wall_s"]), float(row["completion"]), lap))
+    final = json.loads(run.eval.summary.read_text())
+    return RunResult(preset, seed, laps, final)
+
+
+def best_so_far(result: RunResult, xs: np.ndarray, by: str) -> np.ndarray:
+    """The best selection lap's ratio to ``T_ref`` at or before each ``xs`` (wall seconds or env steps; NaN
+    before the first completed lap)."""
+    out = np.full(xs.shape, np.nan)
+    t_ref = result.t_ref
+    if not t_ref:
+        return out
+    best = math.inf
+    points = sorted((lap[1] if by == "wall" else lap[0], lap[3]) for lap in result.laps)
+    j = 0
+    for i, x in enumerate(xs):
+        while j < len(points) and points[j][0] <= x:
+            lap = points[j][1]
+            if lap is not None:
+                best = min(best, lap / t_ref)
+            j += 1
+        out[i] = best if math.isfinite(best) else np.nan
+    return out
+
+
+def baseline_ratio(track: str | None, out: Path) -> float | None:
+    """The classical baseline's ratio on the track (``racekit baseline``), None where it could not be driven."""
+    target = out / "baseline"
+    summary = target / "summary.json"
+    if not summary.exists():
+        args = [sys.executable, "-m", "racekit.tools.cli", "evaluate", "controller=baseline"]
+        args += [f"track={track}"] if track else []
+        with open(out / "baseline.log", "w") as log:
+            if subprocess.call([*args, f"out={target}"], stdout=log, stderr=log) != 0:
+                return None
+    data = json.loads(summary.read_text())
+    ratio = data.get("ratio")
+    return float(ratio) if ratio else None
+
+
+def _median_range(curves: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    stack = np.vstack(curves)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns before any lap
+        return np.nanmedian(stack, axis=0), np.nanmin(stack, axis=0), np.nanmax(stack, axis=0)
+
+
+def write_results(results: list[RunResult], out: Path, baseline: float | None, meta: dict[str, Any]) -> str:
+    """``learning.csv``, ``learning.md`` and the two figures; return the markdown."""
+    import matplotlib  # imported on call: the training runs are subprocesses, only the figures need it
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with open(out / "learning.csv", "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["preset", "seed", "step", "wall_s", "completion", "lap_time_s", "ratio"])
+        for r in results:
+            for step, wall, completion, lap in r.laps:
+                ratio = f"{lap / r.t_ref:.4f}" if (lap and r.t_ref) else ""
+                writer.writerow([r.preset, r.seed, step, wall, completion, "" if lap is None else lap, ratio])
+    presets = list(dict.fromkeys(r.preset for r in results))
+    lines = [
+        f"# Learning benchmark: {meta['track'] or 'the preset tracks'}, {meta['wall_s']:g} s of training per run",
+        "",
+        f"Machine: {meta['machine']}; load average before / after: {meta['load_before']} / {meta['load_after']}.",
+        f"Command: `{meta['command']}`. Ratios: the deterministic lap from rest against `T_ref` (1.00 is the limit).",
+        f"Classical baseline (LQR on the T_ref plan): {baseline:.3f}." if baseline else "No baseline ratio.",
+        "",
+        "| preset | seed | env steps | final lap, s | T_ref, s | final ratio | best selection ratio |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for preset in presets:
+        finals: list[float] = []
+        bests: list[float] = []
+        for r in (r for r in results if r.preset == preset):
+            lap, t_ref = (r.final.get("lap_time_s") or {}).get("best"), r.t_ref
+            final_ratio: float | None = float(r.final["ratio"]) if r.final.get("ratio") else None
+            best = best_so_far(r, np.array([math.inf]), "wall")[0]
+            steps = r.final.get("train", {}).get("steps", "")
+            finals.append(final_ratio if final_ratio else math.inf)
+            bests.append(best if np.isfinite(best) else math.inf)
+            completion = float(r.final.get("completion") or 0.0)
+            final_text = f"{final_ratio:.3f}" if final_ratio else f"off at {completion:.0%}"
+            best_text = f"{best:.3f}" if np.isfinite(best) else "none"
+            lap_text = f"{lap:.2f}" if lap else "not completed"
+            lines.append(f"| {preset} | {r.seed} | {steps} | {lap_text} | {t_ref or ''} | {final_text} | {best_text} |")
+        lines.append(
+            f"| **{preset}** | median | | | | **{_fmt(float(np.median(finals)))}** | "
+            f"**{_fmt(float(np.median(bests)))}** |"
+        )
+    text = "\n".join(lines) + "\n"
+    (out / "learning.md").write_text(text)
+    for by, label in (("wall", "wall time, s"), ("steps", "env steps")):
+        fig, ax = plt.subplots(figsize=(7.5, 4.5))
+        for preset in presets:
+            runs = [r for r in results if r.preset == preset]
+            top = (
+                max((lap[1] if by == "wall" else lap[0]) for r in runs for lap in r.laps)
+                if any(r.laps for r in runs)
+                else 1.0
+            )
+            xs = np.linspace(0.0, top, 200)
+            median, low, high = _median_range([best_so_far(r, xs, by) for r in runs])
+            (line,) = ax.plot(xs, median, label=f"{preset} (median of {len(runs)})")
+            ax.fill_between(xs, low, high, color=line.get_color(), alpha=0.2)
+        ax.axhline(1.0, color="k", lw=1, ls="--", label="T_ref (the limit)")
+        if baseline:
+            ax.axhline(baseline, color="grey", lw=1, ls=":", label=f"classical baseline ({baseline:.2f})")
+        ax.set_xlabel(label)
+        ax.set_ylabel("best lap so far / T_ref")
+        ax.set_ylim(0.9, 3.0)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / f"learning_{by}.png", dpi=110)
+        plt.close(fig)
+    return text
+
+
+def _fmt(value: float) -> str:
+    return f"{value:.3f}" if math.isfinite(value) else "none"
+
+
+def _load() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return "unknown"
+
+
+def main(args: list[str]) -> int:
+    """``racekit bench learning [presets=a,b] [seeds=3] [wall_s=900] [track=NAME] [every=2000] [out=DIR]
+    [OVERRIDES]``: every other ``KEY=VALUE`` is an override of every run."""
+    options: dict[str, str] = {}
+    extra: list[str] = []
+    keys = ("presets", "seeds", "wall_s", "track", "every", "out")
+    for arg in args:
+        key, sep, value = arg.partition("=")
+        if sep and key in keys:
+            options[key] = value
+        elif sep:
+            extra.append(arg)
+        else:
+            raise ConfigError(f"racekit bench learning: '{arg}' is not KEY=VALUE (keys: {', '.join(keys)})")
+    try:
+        seeds = int(options.get("seeds", "3"))
+        wall_s = float(options.get("wall_s", "900"))
+        every = int(options.get("every", "2000"))
+    except ValueError as exc:
+        raise ConfigError(f"racekit bench learning: seeds, wall_s and every must be numbers ({exc})") from None
+    if seeds < 1 or wall_s <= 0 or every < 1:
+        raise ConfigError("racekit bench learning: seeds >= 1, wall_s > 0 and every >= 1")
+    presets = [p for p in options.get("presets", "default,racing,thesis").split(",") if p]
+    track = options.get("track", "oval") or None
+    out = Path(options.get("out", f"outputs/bench_learning/{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {
+        "track": track, "wall_s": wall_s, "load_before": _load(), "command": "racekit bench learning " + " ".join(args),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} "
+        f"{platform.python_version()}",
+    }  # fmt: skip
+    results = []
+    for preset in presets:
+        for seed in range(seeds):
+            run_dir = _train(preset, seed, out, wall_s, track, every, extra)
+            results.append(_read(preset, seed, run_dir))
+    baseline = baseline_ratio(track, out)
+    meta["load_after"] = _load()
+    print(write_results(results, out, baseline, meta))
+    print(f"racekit bench learning: results in {out}")
+    return 0
