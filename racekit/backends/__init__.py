@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from racekit.backends.base import Backend, CarState, Controls
+from racekit.backends.beamng import BeamNGParams
 from racekit.backends.pybullet import PybulletParams
 from racekit.backends.simple2d import Simple2DBackend, Simple2DParams
 from racekit.core.registry import Registry
@@ -27,4 +28,22 @@ def pybullet(params: PybulletParams, track: Track, vehicle: VehicleParams, n: in
     return PybulletBackend(params, track, vehicle, n)
 
 
-__all__ = ["BACKENDS", "Backend", "CarState", "Controls", "PybulletParams", "Simple2DBackend", "Simple2DParams"]
+@BACKENDS.register("beamng", BeamNGParams)
+def beamng(params: BeamNGParams, track: Track, vehicle: VehicleParams, n: int) -> Backend:
+    """BeamNG.tech soft-body cars through beamngpy (optional extra racekit[beamng]; needs a BeamNG.tech install)."""
+    # beamngpy (and its dependencies) load only when a BeamNG car is built: no other run imports it.
+    from racekit.backends.beamng.backend import BeamNGBackend
+
+    return BeamNGBackend(params, track, vehicle, n)
+
+
+__all__ = [
+    "BACKENDS",
+    "Backend",
+    "BeamNGParams",
+    "CarState",
+    "Controls",
+    "PybulletParams",
+    "Simple2DBackend",
+    "Simple2DParams",
+]

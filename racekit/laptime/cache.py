@@ -59,8 +59,9 @@ def track_hash(track: Track) -> str:
 
 
 def vehicle_hash(vehicle: VehicleParams) -> str:
-    """Hash of every vehicle parameter (descriptions included: cheap, and never wrong)."""
-    return hashlib.sha256(vehicle.model_dump_json().encode()).hexdigest()[:16]
+    """Hash of every vehicle parameter (descriptions included: cheap, and never wrong), less the names of the car
+    in other simulators (:meth:`~racekit.vehicles.params.VehicleParams.physics_dump`), which the solvers never read."""
+    return hashlib.sha256(vehicle.physics_dump().encode()).hexdigest()[:16]
 
 
 def array_hash(*arrays: np.ndarray) -> str:

@@ -35,7 +35,7 @@ from racekit.laptime import cache as limit_cache
 from racekit.laptime.envelope import Envelope
 from racekit.laptime.qss import lap_time, speed_profile
 from racekit.tracks import Track, oval_track
-from racekit.vehicles.params import GRAVITY, VehicleParams
+from racekit.vehicles.params import GRAVITY, SIMULATOR_KEYS, VehicleParams
 
 METHOD_VERSION = 1
 # The limit cache's folder for identified envelopes.
@@ -183,7 +183,8 @@ def cache_key(vehicle: VehicleParams, backend: str, params: Params | None, speed
     key = json.dumps(
         {
             "v": METHOD_VERSION,
-            "vehicle": vehicle.model_dump(mode="json"),
+            # BeamNG drives its own model of the car: its name is part of the key there, and only there.
+            "vehicle": vehicle.model_dump(mode="json", exclude=None if backend == "beamng" else set(SIMULATOR_KEYS)),
             "backend": backend,
             "params": params.model_dump(mode="json") if params is not None else None,
             "speeds": np.round(speeds, 6).tolist(),

@@ -16,6 +16,9 @@ from racekit.core.registry import Params
 
 # Standard gravity, m/s^2: the one constant every model of the car (both backends, the lap-time solvers) uses.
 GRAVITY = 9.81
+# Keys that name the car in an external simulator and do not change racekit's own models of it (the 2D model, the
+# pybullet URDF, the lap-time solver): left out of the caches' keys, so adding one does not recompute a limit.
+SIMULATOR_KEYS = ("beamng_model", "beamng_config")
 
 
 class Tyres(Params):
@@ -163,6 +166,11 @@ class VehicleParams(Params):
         pybullet_urdf: for ``backend=pybullet``, a URDF in ``pybullet_data`` to load instead of generating one from
             these parameters (``racecar/racecar.urdf``: the MIT racecar); the other backends use the parameters,
             which should then be estimated from that URDF.
+        beamng_model: for ``backend=beamng``, the BeamNG.tech vehicle model this car's numbers describe
+            (``etk800``, ``etkc``, ``legran``, ``bastion``, ``van``, ``us_semi``, ``citybus``); None: no BeamNG model,
+            the backend refuses the car. The other backends ignore it.
+        beamng_config: for ``backend=beamng``, the model's part configuration (a ``.pc`` path such as
+            ``vehicles/etk800/856x_A.pc``); None: the model's default configuration.
     """
 
     name: str
@@ -189,6 +197,8 @@ class VehicleParams(Params):
     brake_time_constant_s: float = Field(0.05, ge=0.0)
     max_speed_mps: float | None = Field(None, gt=0.0)
     pybullet_urdf: str | None = None
+    beamng_model: str | None = None
+    beamng_config: str | None = None
 
     @model_validator(mode="after")
     def _check(self) -> VehicleParams:
@@ -197,6 +207,11 @@ class VehicleParams(Params):
         if self.engine.redline_rpm < self.gearbox.shift_up_rpm:
             raise ValueError("gearbox.shift_up_rpm must not exceed engine.redline_rpm")
         return self
+
+    def physics_dump(self) -> str:
+        """The parameters as JSON, without the keys that only name a car in another simulator (BeamNG's model):
+        what a cache of racekit's own models of the car is keyed by."""
+        return self.model_dump_json(exclude=set(SIMULATOR_KEYS))
 
     @property
     def cg_to_rear_m(self) -> float:

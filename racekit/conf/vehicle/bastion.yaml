@@ -2,6 +2,7 @@
 name: bastion
 description: "Modern American muscle coupe (BeamNG Bruckell Bastion Sport GT): big pushrod V8, rear drive, heavy"
 based_on: "Chevrolet Camaro SS 2010 (5th gen, comparable real car): 6.2 L LS3 V8 318 kW (426 hp) @ 5,900 rpm / 569 N m (420 lb ft) @ 4,600, TR6060 6-speed manual 2.66/1.78/1.30/1.00/0.74/0.50, final drive 3.45, ~1,746 kg kerb, 112.3 in (2,852 mm) wheelbase, 190.4 x 75.5 in body, 245/45 R20 front / 275/40 R20 rear (0.36 m unloaded), Cd 0.37 x ~2.2 m^2"
+beamng_model: bastion          # backend=beamng drives this BeamNG.tech model (its default parts; beamng_config: a .pc path)
 mass_kg: 1820.0            # 1,746 kg kerb + driver
 yaw_inertia_kgm2: 3700.0   # unpublished: ~1.0 x m*lf*lr (3,695)
 wheelbase_m: 2.852

@@ -2,6 +2,7 @@
 name: dt40l
 description: "12 m low-floor city bus, highway config (BeamNG Wentward DT40L): ~13 t, rear diesel, automatic"
 based_on: "New Flyer D40LF (comparable real bus, 40 ft diesel low floor): Cummins ISL 8.9 L 209 kW (280 hp) @ 2,200 rpm / 1,220 N m (900 lb ft) @ 1,300, Allison B400R 6-speed automatic 3.51/1.91/1.43/1.00/0.75/0.64, ~12.7 t kerb, ~285 in (7.24 m) wheelbase, 41 x 8.5 ft (12.5 x 2.59 m) body, 305/70 R22.5 tyres (0.499 m unloaded); flat-fronted bus Cd ~0.75 x ~7.6 m^2"
+beamng_model: citybus          # backend=beamng drives this BeamNG.tech model (its default parts; beamng_config: a .pc path)
 mass_kg: 13000.0           # kerb + driver and a few passengers
 yaw_inertia_kgm2: 165000.0 # unpublished: ~1.07 x m*lf*lr (155,000); uniform-box estimate m(L^2+W^2)/12 = 176,000
 wheelbase_m: 7.24

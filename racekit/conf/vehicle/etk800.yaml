@@ -2,6 +2,7 @@
 name: etk800
 description: "Mid-size rear-drive saloon (BeamNG ETK 800, 856x 3.0 petrol, automatic), the thesis's training car"
 based_on: "BMW 5 Series F10 535i (comparable real car): 1,700 kg, 225 kW / 400 N m, 8-speed ZF 8HP, 2,968 mm wheelbase, Cd 0.29 x 2.34 m^2"
+beamng_model: etk800          # backend=beamng drives this BeamNG.tech model (its default parts; beamng_config: a .pc path)
 mass_kg: 1700.0
 yaw_inertia_kgm2: 2900.0
 wheelbase_m: 2.968

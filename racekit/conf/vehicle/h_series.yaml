@@ -2,6 +2,7 @@
 name: h_series
 description: "Full-size extended van (BeamNG Gavril H-Series H15 Ext Vanster): heavy, tall, long, soft"
 based_on: "Chevrolet Express / GMC Savana 1500 1996-2002 extended (comparable real van): 5.7 L Vortec L31 V8 ~186 kW (250 hp) @ 4,600 rpm / ~454 N m (335 lb ft) @ 2,800, 4L60-E 4-speed automatic 3.06/1.63/1.00/0.70, 3.73 axle, ~2,450 kg kerb, 155 in (3,937 mm) wheelbase, ~238.7 x 79.4 in body, LT245/75 R16 tyres (0.387 m unloaded), Cd ~0.45 x ~3.8 m^2"
+beamng_model: van          # backend=beamng drives this BeamNG.tech model (its default parts; beamng_config: a .pc path)
 mass_kg: 2700.0            # ~2,450 kg kerb + driver + conversion fittings
 yaw_inertia_kgm2: 11500.0  # unpublished: ~1.1 x m*lf*lr (10,450), long overhangs
 wheelbase_m: 3.937

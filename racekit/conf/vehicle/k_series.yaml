@@ -2,6 +2,7 @@
 name: k_series
 description: "Sports coupe in trackday trim (BeamNG ETK K-Series Kc6x Trackday): rear drive, DCT, semi-slick tyres, small wing"
 based_on: "BMW M4 CS (F82, 2017, comparable real car): S55 3.0 L twin-turbo I6 338 kW (460 hp) @ 6,250 rpm / 600 N m @ 4,000-5,380, 7-speed M DCT 4.806/2.593/1.701/1.277/1.000/0.844/0.671, final drive 3.462, ~1,580 kg, 2,812 mm wheelbase, 4,671 x 1,870 mm body, 265/35 R19 front / 285/30 R20 rear Cup 2 tyres (0.34 m unloaded), Cd ~0.34 x ~2.2 m^2 (+ trackday aero)"
+beamng_model: etkc          # backend=beamng drives this BeamNG.tech model (its default parts; beamng_config: a .pc path)
 mass_kg: 1600.0            # ~1,530 kg DIN + driver
 yaw_inertia_kgm2: 3000.0   # unpublished: ~0.95 x m*lf*lr (3,160)
 wheelbase_m: 2.812

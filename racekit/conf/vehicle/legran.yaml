@@ -2,6 +2,7 @@
 name: legran
 description: "1980s/90s mid-size saloon (BeamNG Bruckell LeGran Sport SE V6 AWD facelift): soft, front-heavy, all-season tyres"
 based_on: "Pontiac 6000 STE AWD 1988-89 (GM A-body, comparable real car): 3.1 L V6 ~104 kW (140 hp) @ 4,500 rpm / ~244 N m (180 lb ft) @ 3,600, 3T40 3-speed automatic 2.84/1.60/1.00, ~1,540 kg kerb, 104.9 in (2,664 mm) wheelbase, 188.8 x 72.0 in body, 195/65 R15 tyres (0.317 m unloaded), Cd ~0.38 x ~2.0 m^2"
+beamng_model: legran          # backend=beamng drives this BeamNG.tech model (its default parts; beamng_config: a .pc path)
 mass_kg: 1610.0            # ~1,540 kg kerb + 70 kg driver
 yaw_inertia_kgm2: 2750.0   # unpublished: ~1.0 x m*lf*lr (2,740)
 wheelbase_m: 2.664

@@ -2,6 +2,7 @@
 name: t_series
 description: "Class 8 conventional truck with a cargo box (BeamNG Gavril T-Series box truck): very heavy, diesel, 18 gears"
 based_on: "Kenworth T800 / Peterbilt 567 class tractor (comparable real truck): Cummins ISX15 336 kW (450 hp) @ 1,800 rpm / 2,237 N m (1,650 lb ft) @ 1,200, governed ~2,100 rpm, Eaton Fuller RTLO-18918B 18-speed overdrive (14.40 ... 1.00, 0.86, 0.73), 3.90 rear axles, 295/75 R22.5 tyres (0.507 m unloaded), ~240 in (6.1 m) wheelbase box-truck chassis, 102 in (2.59 m) box; class-8 box/van Cd ~0.7 x ~9 m^2"
+beamng_model: us_semi          # backend=beamng drives this BeamNG.tech model (its default parts; beamng_config: a .pc path)
 mass_kg: 15000.0           # chosen: ~8 t tractor chassis + ~3 t box body + ~4 t cargo
 yaw_inertia_kgm2: 135000.0 # unpublished: ~1.1 x m*lf*lr (123,000); uniform-box estimate m(L^2+W^2)/12 = 146,000
 wheelbase_m: 6.10          # steer axle to tandem centre
