@@ -352,6 +352,10 @@ def cached_limit(track: Track, vehicle: VehicleParams) -> LimitEntry | None:
     return cache.load(cache.cache_key(track, vehicle, ds, default_margin(track)))
 
 
+# The backends without a closed-form limit whose envelope is identified by driving them (an estimated limit).
+IDENTIFIED_BACKENDS = ("pybullet", "beamng")
+
+
 def estimated_envelope(vehicle: VehicleParams, backend: str, params: Any = None) -> Envelope:
     """The g-g envelope of ``vehicle`` identified by driving it in ``backend`` (cached; see
     :mod:`racekit.laptime.identify`)."""
@@ -364,8 +368,8 @@ def limit_for_evaluation(
 ) -> LimitEntry | None:
     """The limit an evaluation reports: from the cache, else solved now (without the mesh check) and cached.
 
-    On ``simple2d`` it is ``T_ref`` of the same model; on ``pybullet`` an estimated limit (``T_pm`` inside an
-    envelope identified in pybullet runs, :func:`estimated_envelope`); on other backends none.
+    On ``simple2d`` it is ``T_ref`` of the same model; on ``pybullet`` and ``beamng`` an estimated limit (``T_pm``
+    inside an envelope identified in that backend's runs, :func:`estimated_envelope`); on other backends none.
     ``RACEKIT_LIMIT=cached`` only reads the cache, ``RACEKIT_LIMIT=off`` skips the limit. A solver failure never
     fails an evaluation: it reports no limit.
     """
@@ -373,7 +377,7 @@ def limit_for_evaluation(
     if mode == "off":
         return None
     if backend != "simple2d":
-        if backend != "pybullet" or mode == "cached":
+        if backend not in IDENTIFIED_BACKENDS or mode == "cached":
             return None
         try:
             return solve_limit(
@@ -393,7 +397,8 @@ def limit_for_evaluation(
 
 
 def evaluation_reference(spec: ExperimentSpec, track: Track) -> LimitReference:
-    """The limit as :mod:`racekit.run.limit_hook` asks for it: ``T_ref`` from rest (estimated on pybullet)."""
+    """The limit as :mod:`racekit.run.limit_hook` asks for it: ``T_ref`` from rest (estimated on pybullet and
+    beamng)."""
     entry = limit_for_evaluation(track, spec.vehicle, spec.backend.type, spec.backend.params)
     if entry is None:
         return NO_LIMIT

@@ -46,6 +46,24 @@ STEP_TOLERANCE = 1e-6
 _names = itertools.count()
 
 
+def whole_steps(duration: float, steps_per_second: int) -> int:
+    """The number of BeamNG steps in ``duration``, or a :class:`ConfigError` where it is not a whole number.
+
+    Args:
+        duration: simulated time, s (one action period).
+        steps_per_second: ``backend.steps_per_second``.
+    """
+    steps = duration * steps_per_second
+    whole = round(steps)
+    if whole < 1 or abs(steps - whole) > STEP_TOLERANCE * max(1.0, steps):
+        raise ConfigError(
+            f"backend.steps_per_second={steps_per_second}: {duration:g} s (one action at env.action_hz="
+            f"{1.0 / duration:g}) is not a whole number of BeamNG steps; set backend.steps_per_second to a multiple "
+            "of the action rate"
+        )
+    return whole
+
+
 class _Simulator:
     """One connection to BeamNG.tech, shared by the backends of one host and port, and who holds its scenario."""
 
@@ -132,17 +150,6 @@ class BeamNGBackend:
             st = self.state
             self.place(np.arange(self.n), st.x.copy(), st.y.copy(), st.yaw.copy(), st.speed.copy())
 
-    def _steps(self, duration: float) -> int:
-        steps = duration * self.params.steps_per_second
-        whole = round(steps)
-        if whole < 1 or abs(steps - whole) > STEP_TOLERANCE * max(1.0, steps):
-            raise ConfigError(
-                f"backend.steps_per_second={self.params.steps_per_second}: {duration:g} s (one action at "
-                f"env.action_hz={1.0 / duration:g}) is not a whole number of BeamNG steps; set "
-                "backend.steps_per_second to a multiple of the action rate"
-            )
-        return whole
-
     def _step(self, steps: int) -> None:
         if steps > 0:
             call(self.params, "stepping", self._sim.bng.control.step, steps, True)
@@ -194,7 +201,7 @@ class BeamNGBackend:
 
     def advance(self, controls: Controls, duration: float) -> None:
         self._activate()
-        steps = self._steps(duration)
+        steps = whole_steps(duration, self.params.steps_per_second)
         throttle, brake, steer = (np.broadcast_to(np.asarray(a, float), (self.n,)) for a in
                                   (controls.throttle, controls.brake, controls.steer))  # fmt: skip
         with translated(self.params, "sending the controls"):
