@@ -17,6 +17,7 @@ import textwrap
 import threading
 import time
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -88,7 +89,11 @@ def test_an_action_period_must_be_a_whole_number_of_steps() -> None:
 
 # -- the scenario, from beamngpy's own classes ------------------------------------------------------------------
 
-bngpy = pytest.importorskip("beamngpy", reason="beamngpy is not installed: pip install 'racekit[beamng]'")
+
+@pytest.fixture
+def bngpy() -> ModuleType:
+    """beamngpy itself (its scenario, road, vehicle and sensor classes need no simulator)."""
+    return pytest.importorskip("beamngpy", reason="beamngpy is not installed: pip install 'racekit[beamng]'")
 
 
 def _prefab(scenario) -> dict[str, dict]:
@@ -99,7 +104,7 @@ def _prefab(scenario) -> dict[str, dict]:
     return {o["name"]: o for o in objects}
 
 
-def test_a_flat_track_becomes_a_looped_decal_road_with_the_cars_on_the_centre_line() -> None:
+def test_a_flat_track_becomes_a_looped_decal_road_with_the_cars_on_the_centre_line(bngpy: ModuleType) -> None:
     spec = _spec("track=oschersleben")
     track, params = build_track(spec), spec.backend.params
     built = build(bngpy, params, track, spec.vehicle, 3, "racekit_test")
@@ -128,7 +133,7 @@ def test_a_flat_track_becomes_a_looped_decal_road_with_the_cars_on_the_centre_li
     np.testing.assert_allclose(gaps, spec.vehicle.length_m + 3.0, rtol=0.02)
 
 
-def test_a_hilly_track_becomes_a_closed_mesh_road_at_its_elevation() -> None:
+def test_a_hilly_track_becomes_a_closed_mesh_road_at_its_elevation(bngpy: ModuleType) -> None:
     spec = _spec("track=generated", "track.elevation_amplitude=10", "backend.road_depth_m=3")
     track = build_track(spec)
     assert track.has_elevation and track.z.min() < 0.0
@@ -149,7 +154,7 @@ def test_a_hilly_track_becomes_a_closed_mesh_road_at_its_elevation() -> None:
     assert math.asin(nose[2]) == pytest.approx(float(track.grade_at(s0)[0]), abs=1e-9)
 
 
-def test_the_level_road_mode_adds_no_road_and_an_origin_moves_everything() -> None:
+def test_the_level_road_mode_adds_no_road_and_an_origin_moves_everything(bngpy: ModuleType) -> None:
     spec = _spec("backend.road=level", "backend.level=west_coast_usa", "backend.origin=[100,-50,20]")
     track = build_track(spec)
     built = build(bngpy, spec.backend.params, track, spec.vehicle, 1, "racekit_wcusa")
@@ -158,7 +163,7 @@ def test_the_level_road_mode_adds_no_road_and_an_origin_moves_everything() -> No
     np.testing.assert_allclose(obj["position"][:2], track.centre[0] + [100.0, -50.0], atol=1e-9)
 
 
-def test_each_thesis_car_drives_its_beamng_model_and_a_part_config_passes_through() -> None:
+def test_each_thesis_car_drives_its_beamng_model_and_a_part_config_passes_through(bngpy: ModuleType) -> None:
     models = {
         "etk800": "etk800", "legran": "legran", "bastion": "bastion", "h_series": "van", "t_series": "us_semi",
         "dt40l": "citybus", "k_series": "etkc",
@@ -170,7 +175,7 @@ def test_each_thesis_car_drives_its_beamng_model_and_a_part_config_passes_throug
     assert built.vehicles[0].options["partConfig"] == "vehicles/etk800/856x_A.pc"
 
 
-def test_a_car_without_a_beamng_model_is_refused_naming_the_key() -> None:
+def test_a_car_without_a_beamng_model_is_refused_naming_the_key(bngpy: ModuleType) -> None:
     spec = _spec("vehicle=f1tenth")
     with pytest.raises(BeamNGError, match=r"f1tenth has no BeamNG model: set beamng_model .*f1tenth.yaml"):
         build(bngpy, spec.backend.params, build_track(spec), spec.vehicle, 1, "racekit_none")
@@ -190,12 +195,12 @@ def test_controls_map_to_beamng_inputs() -> None:
     assert inputs(0.0, 0.7, 0.0, vehicle).brake == 0.7
 
 
-def _electrics(**values: object) -> dict:
+def _electrics(bngpy: ModuleType, **values: object) -> dict:
     """Electrics values as beamngpy's Electrics sensor decodes the simulator's raw names."""
     return bngpy.sensors.Electrics().decode_response({"values": dict(values)})
 
 
-def test_sensor_readings_map_to_the_car_state() -> None:
+def test_sensor_readings_map_to_the_car_state(bngpy: ModuleType) -> None:
     vehicle = _spec().vehicle
     yaw, pitch = math.radians(30.0), math.radians(4.0)
     fwd = [math.cos(yaw) * math.cos(pitch), math.sin(yaw) * math.cos(pitch), math.sin(pitch)]
@@ -205,7 +210,7 @@ def test_sensor_readings_map_to_the_car_state() -> None:
              "rotation": [0, 0, 0, 1], "front": [0, 0, 0]}  # fmt: skip
     raw = {"rpm": 4200.0, "gear_index": 3, "gear_A": 3, "gear": "D", "throttle": 0.8, "brake": 0.0,
            "steering_input": -0.25, "wheelspeed": 20.4, "steering": -120.0}  # fmt: skip
-    electrics = _electrics(**raw)
+    electrics = _electrics(bngpy, **raw)
     assert electrics["gear_a"] == 3  # beamngpy renamed it: the shape is beamngpy's
     damage = {"damage": 1234.5, "deform_group_damage": {}, "part_damage": {}, "lowpressure": False, "damage_ext": 0}
     r = reading(state, electrics, damage, vehicle, (100.0, -50.0, 20.0), 1.5)
@@ -224,11 +229,11 @@ def test_sensor_readings_map_to_the_car_state() -> None:
         assert reading(later, electrics, damage, vehicle, (0, 0, 0), 0.0, first).yaw_rate == pytest.approx(0.5)
 
 
-def test_gears_read_from_any_gearbox_mode() -> None:
-    assert gear(_electrics(gear_index=2, gear="D"), 8) == 2
-    assert gear(_electrics(gear="R", gear_A=-1), 8) == 1  # reverse reads as first
-    assert gear(_electrics(gear_M=6), 4) == 4  # never past the car's top gear
-    assert gear(_electrics(gear="N"), 6) == 1
+def test_gears_read_from_any_gearbox_mode(bngpy: ModuleType) -> None:
+    assert gear(_electrics(bngpy, gear_index=2, gear="D"), 8) == 2
+    assert gear(_electrics(bngpy, gear="R", gear_A=-1), 8) == 1  # reverse reads as first
+    assert gear(_electrics(bngpy, gear_M=6), 4) == 4  # never past the car's top gear
+    assert gear(_electrics(bngpy, gear="N"), 6) == 1
 
 
 # -- caches ------------------------------------------------------------------------------------------------------
@@ -246,48 +251,44 @@ def test_naming_a_beamng_model_keeps_the_limit_caches_but_keys_the_beamng_envelo
 # -- errors ------------------------------------------------------------------------------------------------------
 
 
-def _without_beamngpy(tmp_path: Path) -> dict[str, str]:
-    """An environment in which ``import beamngpy`` fails (a package of that name that raises ImportError first on
-    the path), to test racekit's own error path."""
-    shim = tmp_path / "shim" / "beamngpy"
+def _without_beamngpy(tmp_path: Path) -> tuple[dict[str, str], Path]:
+    """An environment in which ``import beamngpy`` fails (a package of that name first on the path, which notes
+    each attempt in a log and raises ImportError), to test racekit's own error path; and that log."""
+    shim, log = tmp_path / "shim" / "beamngpy", tmp_path / "imports.log"
     shim.mkdir(parents=True)
-    (shim / "__init__.py").write_text("raise ImportError('blocked by the test: beamngpy absent')\n")
+    (shim / "__init__.py").write_text(
+        f"open({str(log)!r}, 'a').write('import beamngpy\\n')\nraise ImportError('beamngpy absent (test shim)')\n"
+    )
     path = os.pathsep.join([str(shim.parent), str(ROOT), os.environ.get("PYTHONPATH", "")])
-    return {"PYTHONPATH": path}
+    return {**os.environ, "PYTHONPATH": path}, log
 
 
-def test_listing_and_making_an_env_never_import_beamngpy() -> None:
-    code = textwrap.dedent("""
-        import sys, gymnasium, racekit
+def test_without_beamngpy_lists_and_envs_work_and_the_backend_says_what_to_install(tmp_path: Path) -> None:
+    env, log = _without_beamngpy(tmp_path)
+    code = textwrap.dedent(f"""
+        import gymnasium, racekit
+        from pathlib import Path
+        from racekit.backends import BACKENDS
         from racekit.core.catalog import render
-        from racekit.backends import BACKENDS
-        assert "beamng" in BACKENDS.names() and "beamng" in render()
-        env = gymnasium.make("racekit/Race-v0")
-        env.reset(seed=0)
-        print("beamngpy" in sys.modules)
-    """)
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
-    assert result.returncode == 0, result.stderr[-2000:]
-    assert result.stdout.strip() == "False"
-
-
-def test_no_beamngpy_is_a_message_saying_what_to_install(tmp_path: Path) -> None:
-    code = textwrap.dedent("""
-        from racekit.backends import BACKENDS
         from racekit.core.config import load_spec
         from racekit.core.errors import RacekitError
         from racekit.envs.core import build_track
+        assert "beamng" in BACKENDS.names() and "beamng" in render("backend")
+        gymnasium.make("racekit/Race-v0")
+        print("tried before:", Path({str(log)!r}).exists())
         spec = load_spec(["backend=beamng"])
         try:
             BACKENDS.get("beamng").factory(spec.backend.params, build_track(spec), spec.vehicle, 1)
         except RacekitError as exc:
             print(exc.exit_code, exc)
     """)
-    env = {**os.environ, **_without_beamngpy(tmp_path)}
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180, env=env)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert result.stdout.startswith("2 backend=beamng needs beamngpy 1.36")
-    assert "pip install 'racekit[beamng]'" in result.stdout
+    before, message = result.stdout.strip().splitlines()
+    assert before == "tried before: False"  # racekit list and gymnasium.make never import beamngpy
+    assert log.read_text() == "import beamngpy\n"  # building a BeamNG car does, once
+    assert message.startswith("2 backend=beamng needs beamngpy 1.36")
+    assert "pip install 'racekit[beamng]'" in message
 
 
 def _backend(params: BeamNGParams, n: int = 1):
@@ -295,7 +296,9 @@ def _backend(params: BeamNGParams, n: int = 1):
     return BACKENDS.get("beamng").factory(params, build_track(spec), spec.vehicle, n)
 
 
-def test_nothing_listening_and_nothing_to_launch_fails_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_nothing_listening_and_nothing_to_launch_fails_at_once(
+    bngpy: ModuleType, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.delenv("BNG_HOME", raising=False)
     port = _free_port()
     start = time.monotonic()
@@ -307,12 +310,12 @@ def test_nothing_listening_and_nothing_to_launch_fails_at_once(monkeypatch: pyte
     assert f"-tcom -tport {port}" in message and "backend.home (or BNG_HOME)" in message
 
 
-def test_a_home_without_beamng_is_named(tmp_path: Path) -> None:
-    with pytest.raises(BeamNGError, match="backend.home / BNG_HOME is not a BeamNG.tech install"):
+def test_a_home_without_beamng_is_named(bngpy: ModuleType, tmp_path: Path) -> None:
+    with pytest.raises(BeamNGError, match=r"backend.home / BNG_HOME is not a BeamNG\.tech install"):
         _backend(BeamNGParams(host="127.0.0.1", port=_free_port(), home=str(tmp_path), timeout_s=5.0))
 
 
-def test_a_peer_that_never_answers_times_out() -> None:
+def test_a_peer_that_never_answers_times_out(bngpy: ModuleType) -> None:
     # Not a simulator: a socket that accepts the connection and never says a word, where BeamNG.tech would answer
     # beamngpy's hello. The hello must give up after timeout_s.
     server = socket.socket()
@@ -333,7 +336,7 @@ def test_a_peer_that_never_answers_times_out() -> None:
     thread.start()
     try:
         start = time.monotonic()
-        with pytest.raises(BeamNGError, match=r"did not answer within 1 s while connecting|not reachable"):
+        with pytest.raises(BeamNGError, match=r"127.0.0.1:\d+ did not answer within 1 s while connecting"):
             _backend(BeamNGParams(host="127.0.0.1", port=server.getsockname()[1], launch=False, timeout_s=1.0))
         # The hello (and beamngpy's one reconnect on a socket error) waits timeout_s each, not forever.
         assert time.monotonic() - start < 10.0
@@ -345,10 +348,8 @@ def test_a_peer_that_never_answers_times_out() -> None:
         server.close()
 
 
-def test_a_protocol_mismatch_says_what_to_install() -> None:
-    from beamngpy.logging import BNGError
-
-    mismatch = BNGError(
+def test_a_protocol_mismatch_says_what_to_install(bngpy: ModuleType) -> None:
+    mismatch = bngpy.logging.BNGError(
         "Mismatching BeamNGpy protocol versions. Please ensure both BeamNG.tech and BeamNGpy are using the desired "
         "versions.\nBeamNGpy's is: v1.27\nBeamNG.tech's is: v1.25"
     )
@@ -360,7 +361,7 @@ def test_a_protocol_mismatch_says_what_to_install() -> None:
 
 
 @pytest.mark.slow
-def test_racekit_train_on_an_unreachable_beamng_exits_2_in_time(tmp_path: Path) -> None:
+def test_racekit_train_on_an_unreachable_beamng_exits_2_in_time(bngpy: ModuleType, tmp_path: Path) -> None:
     port = _free_port()
     start = time.monotonic()
     result = run_racekit(
