@@ -27,7 +27,9 @@ from racekit.core.config import load_spec
 from racekit.core.spec import ExperimentSpec, RandomStart
 from racekit.envs import RaceCore, RaceEnv, RaceVecEnv
 
-BACKENDS = [o.name for o in options("backend")]
+# Every backend that runs on this machine: beamng needs a BeamNG.tech install, and its env checks run in
+# tests/backends/test_beamng_sim.py where BNG_HOME points at one.
+BACKENDS = [o.name for o in options("backend") if o.name != "beamng"]
 TRACKS = [o.name for o in options("track")]
 VEHICLES = [o.name for o in options("vehicle")]
 REINVENT_NPY = importlib.resources.files("racekit") / "tracks" / "data" / "deepracer" / "reinvent_base.npy"
