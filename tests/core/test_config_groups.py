@@ -12,6 +12,7 @@ import pytest
 from racekit.components.algos import ALGOS
 from racekit.core.catalog import GROUPS, options
 from racekit.core.config import compose, load_spec, to_container
+from racekit.core.errors import RacekitError
 from racekit.envs import RaceEnv, RaceVecEnv
 from racekit.run.runner import make_model
 
@@ -23,6 +24,11 @@ REQUIRED_EXTRA = {
     ("reward", "deepracer"): ["reward.sample=ex1"],  # plugin racekit-deepracer: the user's file, or a shipped one
     ("action", "deepracer_discrete"): ["algo=ppo"],  # a Discrete space: SAC (the default) cannot take it
 }
+
+# Options whose env drives an external simulator the project's machines lack: here they compose and validate, and
+# building their env is a RacekitError (exit 2) saying what to install or start; tests/backends/test_beamng_sim.py
+# builds and steps it where BNG_HOME points at BeamNG.tech.
+EXTERNAL = {("backend", "beamng"): ["backend.launch=false"]}
 
 ALL_OPTIONS = [(o.group, o.name) for o in options()]
 
@@ -64,6 +70,11 @@ def test_option_composes_validates_and_builds(group: str, name: str) -> None:
     container = to_container(cfg)  # raises on any ??? left or broken interpolation
     assert "hydra" not in container
     spec = load_spec(overrides)
+    if (group, name) in EXTERNAL:
+        with pytest.raises(RacekitError, match="BeamNG") as err:
+            RaceEnv(load_spec([*overrides, *EXTERNAL[group, name]]))
+        assert err.value.exit_code == 2
+        return
     env = RaceEnv(spec)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
