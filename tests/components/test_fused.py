@@ -37,7 +37,7 @@ SPECS = {
         "termination=racing",
         "action=direct",
         *SHORT,
-        "+observation.track_ahead.normalize=false",
+        "observation.track_ahead.normalize=false",
         "curriculum.stages=[{fraction: 0.03, steps: 9}]",
     ],
 }
