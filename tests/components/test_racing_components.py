@@ -78,15 +78,17 @@ def test_lap_finish_pays_the_average_speed_on_the_finishing_step() -> None:
     core = _core(finish_only)
     core.set_stage(0.03, random_start=None)
     core.reset()
-    for step in range(200):
+    steps = 0
+    while steps < 200:
         result = core.step(np.array([[1.0, 0.0]]))
+        steps += 1
         if result.terminated[0]:
             break
     assert result.reason[0] == "lap_done", result.reason
     distance, elapsed = 0.03 * core.track.length, core.elapsed[0]
     assert result.reward[0] == pytest.approx(2.0 * distance / elapsed)
-    assert step > 3  # the finishing step, not the first: every other step paid nothing
-    np.testing.assert_allclose(elapsed, (step + 1) * core.dt)
+    assert steps > 3  # the finishing step, not the first: every other step paid nothing
+    np.testing.assert_allclose(elapsed, steps * core.dt)
 
 
 def test_off_track_energy_prices_leaving_the_road_by_the_speed() -> None:
