@@ -23,6 +23,7 @@ resume: null
 
 budget:
   steps: null
+  wall_s: null  # stop training after this many seconds (the learning benchmark's budget)
 
 env:
   action_hz: 5.0

@@ -1,0 +1,55 @@
+"""racekit bench learning: real trainings for a wall-clock budget, their selection laps as curves, a table."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from racekit.tools.learning_bench import RunResult, best_so_far, preset_overrides
+
+
+def test_best_so_far_is_the_best_completed_lap_up_to_each_point() -> None:
+    laps = [(1000, 10.0, 0.4, None), (2000, 20.0, 1.0, 60.0), (3000, 30.0, 1.0, 70.0), (4000, 40.0, 1.0, 45.0)]
+    result = RunResult("p", 0, laps, {"t_ref_s": 30.0})
+    by_wall = best_so_far(result, np.array([5.0, 15.0, 25.0, 35.0, 45.0]), "wall")
+    np.testing.assert_allclose(by_wall, [np.nan, np.nan, 2.0, 2.0, 1.5])
+    by_steps = best_so_far(result, np.array([2000.0, 4000.0]), "steps")
+    np.testing.assert_allclose(by_steps, [2.0, 1.5])
+    assert np.isnan(best_so_far(RunResult("p", 0, laps, {"t_ref_s": None}), np.array([50.0]), "wall")).all()
+
+
+def test_presets_name_experiments_and_joined_overrides() -> None:
+    assert preset_overrides("default") == []
+    assert preset_overrides("thesis") == ["experiment=thesis"]
+    assert preset_overrides("racing+reward=progress+n_envs=4") == ["experiment=racing", "reward=progress", "n_envs=4"]
+
+
+@pytest.mark.slow
+def test_bench_learning_trains_each_seed_for_its_wall_budget_and_writes_curves(tmp_path: Path) -> None:
+    out = tmp_path / "bench"
+    args = [
+        sys.executable, "-m", "racekit.tools.cli", "bench", "learning", "presets=racing", "seeds=2", "wall_s=6",
+        "every=100", "track=oval", f"out={out}", "algo.learning_starts=50",
+    ]  # fmt: skip
+    done = subprocess.run(args, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stdout + done.stderr
+    for seed in (0, 1):
+        run = out / "runs" / "racing" / f"seed{seed}"
+        summary = json.loads((run / "eval" / "summary.json").read_text())
+        # Stopped by the wall clock, far short of the preset's step budget, after several selection laps.
+        assert 100 < summary["train"]["steps"] < 20000
+        with open(run / "logs" / "selection_laps.csv") as handle:
+            rows = list(csv.DictReader(handle))
+        assert len(rows) >= 2 and all(float(r["wall_s"]) <= 6.0 + 30.0 for r in rows)
+        assert [int(r["step"]) for r in rows] == sorted(int(r["step"]) for r in rows)
+    table = (out / "learning.md").read_text()
+    assert "| racing | 0 |" in table and "| racing | 1 |" in table and "median" in table
+    assert (out / "learning_wall.png").stat().st_size > 10_000 and (out / "learning_steps.png").exists()
+    with open(out / "learning.csv") as handle:
+        assert {r["seed"] for r in csv.DictReader(handle)} == {"0", "1"}
