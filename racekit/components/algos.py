@@ -7,6 +7,7 @@ import path) so a shared config cannot make racekit import arbitrary code.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -16,6 +17,7 @@ from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise
 
+from racekit.core.errors import ConfigError
 from racekit.core.registry import Params, Registry
 
 ACTIVATIONS = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh, "elu": torch.nn.ELU, "leaky_relu": torch.nn.LeakyReLU}
@@ -184,3 +186,76 @@ def td3(params: TD3Params) -> AlgoEntry:
 def ppo(params: PPOParams) -> AlgoEntry:
     """PPO (stable-baselines3); on-policy, best with many envs (n_envs=64)."""
     return AlgoEntry(PPO, off_policy=False)
+
+
+# -- sbx: the same algorithms in JAX (optional extra `racekit[sbx]`) ------------------------------------------------
+# sbx compiles each gradient step into one XLA call, which on a CPU runs SAC's small MLPs about twice as fast as
+# torch's op-by-op updates. Its classes are SB3 classes (save, load, replay buffers, callbacks all unchanged).
+
+
+class SbxSACParams(OffPolicyParams):
+    """SAC in sbx (JAX).
+
+    Args:
+        ent_coef: entropy coefficient, a number or ``auto`` / ``auto_<init>`` (learned).
+        target_entropy: ``auto`` or a number.
+        policy_delay: actor update every this many critic updates.
+    """
+
+    ent_coef: float | str = "auto"
+    target_entropy: float | Literal["auto"] = "auto"
+    policy_delay: int = Field(1, ge=1)
+
+
+class CrossQParams(SbxSACParams):
+    """CrossQ (sbx): SAC without target networks, with batch renormalisation in the critic (Bhatt et al., ICLR 2024),
+    sample-efficient at one gradient step per env step.
+
+    Args:
+        learning_rate: sbx's CrossQ default.
+        policy_delay: sbx's CrossQ default.
+        tau: unused by CrossQ (no target network); kept for the shared parameter model.
+    """
+
+    learning_rate: float = Field(1e-3, gt=0.0)
+    policy_delay: int = Field(3, ge=1)
+
+
+def _sbx_class(name: str) -> type[BaseAlgorithm]:
+    """sbx's algorithm ``name``, or a usage error saying which extra to install."""
+    try:
+        import sbx  # imported on use: JAX costs seconds to import and most runs never need it
+    except ImportError:
+        raise ConfigError(f"algo=sbx_{name.lower()} needs sbx (JAX): pip install 'racekit[sbx]'") from None
+    cls: type[BaseAlgorithm] = getattr(sbx, name)
+    return cls
+
+
+@dataclass(frozen=True)
+class SbxEntry(AlgoEntry):
+    """An sbx algorithm: as :class:`AlgoEntry`, with only the arguments its class takes."""
+
+    def kwargs(self, params: CommonParams, n_actions: int, total_steps: int) -> dict[str, Any]:
+        kw = super().kwargs(params, n_actions, total_steps)
+        accepted = inspect.signature(self.cls.__init__).parameters
+        kw = {key: value for key, value in kw.items() if key in accepted}
+        activation = params.policy_kwargs.activation
+        policy_kwargs = {k: v for k, v in kw["policy_kwargs"].items() if k != "activation_fn"}
+        if activation is not None:
+            import flax.linen  # sbx's networks are flax modules; installed with sbx
+
+            policy_kwargs["activation_fn"] = getattr(flax.linen, activation)
+        kw["policy_kwargs"] = policy_kwargs
+        return kw
+
+
+@ALGOS.register("sbx_sac", SbxSACParams)
+def sbx_sac(params: SbxSACParams) -> AlgoEntry:
+    """SAC in JAX (sbx); off-policy, replay buffer checkpointed."""
+    return SbxEntry(_sbx_class("SAC"), off_policy=True)
+
+
+@ALGOS.register("sbx_crossq", CrossQParams)
+def sbx_crossq(params: CrossQParams) -> AlgoEntry:
+    """CrossQ in JAX (sbx); off-policy, replay buffer checkpointed."""
+    return SbxEntry(_sbx_class("CrossQ"), off_policy=True)

@@ -1,0 +1,16 @@
+# SAC in JAX (sbx, optional extra racekit[sbx]): the same algorithm and defaults as algo=sac, each gradient step one
+# compiled XLA call.
+type: sbx_sac
+policy: MlpPolicy
+learning_rate: 0.0003
+buffer_size: 1000000
+learning_starts: 100
+batch_size: 256
+tau: 0.005
+gamma: 0.99
+train_freq: 1
+gradient_steps: 1
+ent_coef: auto
+target_entropy: auto
+policy_delay: 1
+policy_kwargs: {net_arch: [256, 256], activation: relu}
