@@ -27,7 +27,7 @@ from racekit.laptime.pointmass import solve_point_mass
 from racekit.laptime.qss import lap_time, speed_profile
 from racekit.laptime.reference import Reference, default_ds, reference_line, resample
 from racekit.laptime.singletrack import solve_single_track
-from racekit.run.limit_hook import NO_LIMIT, LimitReference, register_limit
+from racekit.run.limit_hook import NO_LIMIT, LimitPlan, LimitReference, register_limit
 from racekit.tracks import Track
 from racekit.vehicles.params import VehicleParams
 
@@ -393,13 +393,95 @@ def limit_for_evaluation(
 
 
 def evaluation_reference(spec: ExperimentSpec, track: Track) -> LimitReference:
-    """The limit as :mod:`racekit.run.limit_hook` asks for it: ``T_ref`` from rest (estimated on pybullet)."""
+    """The limit as :mod:`racekit.run.limit_hook` asks for it: ``T_ref`` from rest (estimated on pybullet), and
+    the plan that laps in it (:func:`evaluation_plan`)."""
     entry = limit_for_evaluation(track, spec.vehicle, spec.backend.type, spec.backend.params)
     if entry is None:
         return NO_LIMIT
     if entry.get("estimated"):
-        return LimitReference(entry["t_est_standing_s"], entry["t_est_s"], True)
-    return LimitReference(entry["t_ref_standing_s"], entry["t_ref_s"], False)
+        standing, flying = entry["t_est_standing_s"], entry["t_est_s"]
+    else:
+        standing, flying = entry["t_ref_standing_s"], entry["t_ref_s"]
+    plan = evaluation_plan(entry, track, flying, standing) if flying and standing else None
+    return LimitReference(standing, flying, bool(entry.get("estimated")), plan)
+
+
+# Steps of the launch's integration per grid step of the plan (the speed changes fastest there).
+_LAUNCH_SUBSTEPS = 10
+
+
+def evaluation_plan(entry: LimitEntry, track: Track, t_flying: float, t_standing: float) -> LimitPlan | None:
+    """The entry's racing line as a lap from rest against distance along ``track``'s centre line, lapping in
+    ``t_standing`` exactly.
+
+    The line's points are projected onto the centre line (with a hint from point to point, so that a
+    figure-of-eight's crossing keeps its order), as the env measures the car's distance. The line's flying lap is
+    scaled to ``t_flying`` (``T_ref``'s own solution: by 1e-4, its time integrated on the grid; the QSS line of an
+    estimated limit: to ``T_pm``'s time, whose solution is not kept). The start from rest is a launch at the
+    envelope's full-throttle acceleration until it meets the flying plan's speed; what it loses against the flying
+    lap is then scaled to ``t_standing - t_flying`` (the entry's standing-start loss, which adds the throttle's lag
+    and was measured on the QSS line), so that the plan's time at the finish is the limit every ratio divides by.
+
+    Args:
+        entry: the limit entry (its ``line`` and ``envelope``).
+        track: the track the entry was solved on.
+        t_flying: the flying limit, s.
+        t_standing: the limit from rest, s.
+
+    Returns:
+        The plan, or None where the line's projection does not run once round the centre line in order.
+    """
+    line = entry["line"]
+    xy = np.stack([np.asarray(line["x"], dtype=np.float64), np.asarray(line["y"], dtype=np.float64)], axis=1)
+    v = np.asarray(line["speed"], dtype=np.float64)
+    closing = float(np.hypot(*(xy[0] - xy[-1])))
+    if "t" in line:
+        t = np.asarray(line["t"], dtype=np.float64)
+    else:  # the QSS line: its time from its speeds, trapezoidal as T_ref's
+        step = np.hypot(*np.diff(xy, axis=0).T)
+        t = np.concatenate([[0.0], np.cumsum(2.0 * step / (v[1:] + v[:-1]))])
+    t_end = float(t[-1] + 2.0 * closing / (v[-1] + v[0]))
+    scale = t_flying / t_end
+    length = float(track.length)
+    s = np.empty(len(xy))
+    index = track.project(xy[:1]).index
+    for i in range(len(xy)):
+        proj = track.project_xy(xy[i : i + 1, 0], xy[i : i + 1, 1], index)
+        s[i], index = proj.s[0], proj.index
+    s = np.unwrap(s, period=length)
+    s -= s[0]  # the line's first point is the start line's
+    if np.any(np.diff(s) <= 0.0) or s[-1] >= length:
+        return None
+    s = np.append(s, length)
+    t_fly = np.append(t, t_end) * scale
+    v_fly = np.append(v, v[0]) / scale
+    launch = _launch(s, v_fly, entry["envelope"]["speeds_mps"], entry["envelope"]["ax_max"])
+    v_plan = np.minimum(launch, v_fly)
+    # Each step of the launch takes its flying time times the flying over the launch's mean speed: the ratio,
+    # not the centre line's distance (the line is not on it).
+    slower = (v_fly[1:] + v_fly[:-1]) / np.maximum(v_plan[1:] + v_plan[:-1], 1e-9) - 1.0
+    loss = np.concatenate([[0.0], np.cumsum(np.diff(t_fly) * slower)])
+    target = t_standing - t_flying
+    loss = loss * (target / loss[-1]) if loss[-1] > 0.0 else np.full(len(s), target) * (s > 0.0)
+    return LimitPlan(s=s, v=v_plan, t=t_fly + loss, v_flying=v_fly, source=line["source"])
+
+
+def _launch(s: np.ndarray, v_cap: np.ndarray, speeds: list[float], ax_max: list[float]) -> np.ndarray:
+    """(N,) speeds from rest at full throttle (the envelope's ``ax_max``) at the distances ``s``, integrated in
+    ``v^2`` until they pass ``v_cap`` (then held there: the plan drives ``v_cap`` on)."""
+    out = np.array(v_cap, dtype=np.float64)
+    v2 = 0.0
+    out[0] = 0.0
+    for i in range(1, len(s)):
+        h = (s[i] - s[i - 1]) / _LAUNCH_SUBSTEPS
+        for _ in range(_LAUNCH_SUBSTEPS):
+            # Midpoint rule: the acceleration falls with speed through the gears.
+            mid = v2 + float(np.interp(math.sqrt(v2), speeds, ax_max)) * h
+            v2 = max(v2 + 2.0 * float(np.interp(math.sqrt(max(mid, 0.0)), speeds, ax_max)) * h, 0.0)
+        out[i] = math.sqrt(v2)
+        if out[i] >= v_cap[i]:
+            break
+    return out
 
 
 register_limit(evaluation_reference)

@@ -1,4 +1,5 @@
-"""Evaluation: whole laps from the start line, ``eval/summary.json``, trajectories and the path figure."""
+"""Evaluation: whole laps from the start line, ``eval/summary.json``, trajectories, the path figures and the
+telemetry beside the limit's plan (:mod:`racekit.run.telemetry`)."""
 
 from __future__ import annotations
 
@@ -12,15 +13,28 @@ import numpy as np
 from racekit.core.spec import ExperimentSpec
 from racekit.envs.core import build_track, track_name
 from racekit.envs.race_env import RaceEnv
-from racekit.run.figures import plot_path, tightest_section
-from racekit.run.limit_hook import limit_for
+from racekit.run.figures import plot_path, plot_telemetry, tightest_section
+from racekit.run.limit_hook import LimitPlan, LimitReference, limit_for
 from racekit.run.rundir import EvalDir
-from racekit.run.summary import EvalSummary, SummaryExtras, with_extras, write_summary
+from racekit.run.summary import (
+    CornerSummary,
+    EvalSummary,
+    SummaryExtras,
+    TelemetrySummary,
+    WorstCorner,
+    with_extras,
+    write_summary,
+)
+from racekit.run.telemetry import Corner, LapTrace, corner_loss, find_corners, lap_trace, worst
 from racekit.tracks import Track
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
 TRAJECTORY_FIELDS = ["episode", "t", "x", "y", "s", "speed", "completion", "gear"]
+
+TELEMETRY_FIELDS = ["episode", "s_m", "t_s", "speed_mps", "t_plan_s", "speed_plan_mps", "delta_t_s"]
+
+PLAN_TRACE_FIELDS = ["s_m", "t_s", "speed_mps", "speed_flying_mps"]
 
 
 def lap_env(spec: ExperimentSpec, seed: int | None = None, track: Track | None = None) -> RaceEnv:
@@ -98,12 +112,19 @@ def physical_limit(spec: ExperimentSpec, track: Track | None = None) -> dict[str
         spec: the experiment.
         track: ``spec``'s track, where the caller has built it already (default: built here).
     """
-    limit = limit_for(spec, track if track is not None else build_track(spec))
+    return _limit_numbers(limit_for(spec, track if track is not None else build_track(spec)))
+
+
+def _limit_numbers(limit: LimitReference) -> dict[str, Any]:
     return {"t_ref_s": limit.t_ref_s, "t_ref_flying_s": limit.t_ref_flying_s, "limit_estimated": limit.estimated}
 
 
 def summarize(spec: ExperimentSpec, records: list[dict[str, Any]], track: Track | None = None) -> EvalSummary:
-    """The ``eval/summary.json`` contract: completion, laps, lap times, the physical limit and ratio, what ran.
+    """The ``eval/summary.json`` contract: completion, laps, lap times, the physical limit and ratio, what ran,
+    and the best lap's telemetry beside the limit's plan.
+
+    Each record with a trajectory gets its :class:`~racekit.run.telemetry.LapTrace` as ``telemetry`` (and the plan
+    as ``plan``), which :func:`write_evaluation` writes.
 
     Args:
         spec: the experiment evaluated.
@@ -113,8 +134,10 @@ def summarize(spec: ExperimentSpec, records: list[dict[str, Any]], track: Track 
     track = track if track is not None else build_track(spec)
     laps = [r["lap_time_s"] for r in records if r["lap_time_s"] is not None]
     best = min(laps) if laps else None
-    limit = physical_limit(spec, track)
+    reference = limit_for(spec, track)
+    limit = _limit_numbers(reference)
     t_ref = limit["t_ref_s"]
+    telemetry = attach_telemetry(records, reference, track.length)
     # Types with several tracks are named by theirs (the route, the circuit); the others by the type.
     named = spec.track.type in ("deepracer", "tum")
     return {
@@ -130,7 +153,91 @@ def summarize(spec: ExperimentSpec, records: list[dict[str, Any]], track: Track 
         "track_length_m": round(track.length, 3),
         "vehicle": spec.vehicle.name,
         "backend": spec.backend.type,
-        "per_episode": [{k: v for k, v in r.items() if k != "trajectory"} for r in records],  # type: ignore[misc]
+        "per_episode": [{k: v for k, v in r.items() if k not in _WORKING} for r in records],  # type: ignore[misc]
+        **({"telemetry": telemetry} if telemetry is not None else {}),  # type: ignore[typeddict-item]
+    }
+
+
+# What a record carries for the writer, beside its per-episode numbers.
+_WORKING = ("trajectory", "telemetry", "plan")
+
+# Why there is no plan to set a lap beside, by what the limit has.
+_NO_PLAN = {
+    True: "the limit has no plan to set the lap beside: the lap's trace only",
+    False: "no limit for this car and backend: the lap's trace only",
+}
+
+
+def attach_telemetry(
+    records: list[dict[str, Any]], reference: LimitReference, length: float
+) -> TelemetrySummary | None:
+    """Give each record with a trajectory its :class:`~racekit.run.telemetry.LapTrace` (``telemetry``) and the plan
+    (``plan``); the best lap's :class:`~racekit.run.summary.TelemetrySummary`, None where there are no trajectories.
+
+    Args:
+        records: the episodes of :func:`run_episodes`.
+        reference: the limit (its plan, where it has one).
+        length: the track's length, m.
+    """
+    driven = [r for r in records if r.get("trajectory")]
+    if not driven:
+        return None
+    plan = reference.plan
+    for r in driven:
+        rows = np.asarray(r["trajectory"], dtype=np.float64)
+        r["telemetry"] = lap_trace(
+            rows[:, 1], rows[:, 6] * length, rows[:, 5], length, plan, completed=r["lap_time_s"] is not None
+        )
+        r["plan"] = plan
+    best = max(driven, key=lap_score)
+    return telemetry_summary(best["episode"], best["telemetry"], plan, reference.t_ref_s is not None)
+
+
+def telemetry_summary(episode: int, trace: LapTrace, plan: LimitPlan | None, has_limit: bool) -> TelemetrySummary:
+    """``summary.json``'s ``telemetry`` of one lap.
+
+    Args:
+        episode: the lap's episode.
+        trace: its trace.
+        plan: the limit's plan (None: the lap's trace only).
+        has_limit: there is a limit (without a plan: a provider that gives none).
+    """
+    corners = lap_corners(trace, plan)
+    out: TelemetrySummary = {
+        "episode": int(episode),
+        "plan": plan.source if plan is not None else None,
+        "distance_m": round(trace.distance_m, 2),
+        "completed": trace.completed,
+        "delta_t_s": trace.delta_at(trace.distance_m) if plan is not None else None,
+        "corners": [_corner_summary(trace, c, loss) for c, loss in corners],
+        "worst_corners": [
+            WorstCorner(corner=c.label(), time_lost_s=loss)
+            for c, loss in worst([(c, loss) for c, loss in corners if loss is not None])
+        ],
+    }
+    if plan is None:
+        out["note"] = _NO_PLAN[has_limit]
+    return out
+
+
+def lap_corners(trace: LapTrace, plan: LimitPlan | None) -> list[tuple[Corner, float | None]]:
+    """The plan's corners with what ``trace`` lost in each (None: not reached); none without a plan."""
+    if plan is None:
+        return []
+    return [(c, corner_loss(trace, c)) for c in find_corners(plan.s, plan.v_flying)]
+
+
+def _corner_summary(trace: LapTrace, corner: Corner, loss: float | None) -> CornerSummary:
+    reached = corner.apex <= trace.distance_m
+    return {
+        "name": corner.name,
+        "label": corner.label(),
+        "s_start_m": round(corner.s_start, 1),
+        "s_end_m": round(corner.s_end, 1),
+        "apex_m": round(corner.apex, 1),
+        "v_plan_apex_mps": round(corner.v_apex, 3),
+        "v_apex_mps": round(float(np.interp(corner.apex, trace.s, trace.v)), 3) if reached else None,
+        "time_lost_s": loss,
     }
 
 
@@ -141,12 +248,13 @@ def write_evaluation(
     out: EvalDir,
     zoom: tuple[float, float] | None = None,
 ) -> EvalSummary:
-    """Write summary.json, trajectories.csv, episodes.csv, path.png and path_zoom.png into ``out``.
+    """Write summary.json, trajectories.csv, episodes.csv, path.png, path_zoom.png, and the telemetry
+    (telemetry.csv, plan_trace.csv where there is a plan, telemetry.png) into ``out``.
 
     Args:
         summary: the evaluation's summary (:func:`summarize`, with its writer's :class:`SummaryExtras`), written as
             it is: this is the one place ``summary.json`` is written.
-        records: the episodes of :func:`run_episodes`.
+        records: the episodes of :func:`run_episodes`, with their ``telemetry`` from :func:`summarize`.
         track: the track they were driven on.
         out: the evaluation's folder.
         zoom: ``(s0, s1)`` metres of arc length for ``path_zoom.png`` (default: the track's tightest section,
@@ -165,7 +273,45 @@ def write_evaluation(
     plot_path(track, records, out.path_figure, title=_title(summary))
     plot_path(track, records, out.path_zoom_figure, title=_title(summary), section=zoom or tightest_section(track))
     write_episode_table(summary, out.episodes)
+    write_telemetry(summary, records, out)
     return summary
+
+
+def write_telemetry(summary: Mapping[str, Any], records: list[dict[str, Any]], out: EvalDir) -> None:
+    """``telemetry.csv`` (every lap with a trace), ``plan_trace.csv`` (where there is a plan) and ``telemetry.png``
+    (the summary's lap); nothing where :func:`summarize` attached no trace."""
+    traced = [r for r in records if r.get("telemetry") is not None]
+    if not traced or "telemetry" not in summary:
+        return
+    with open(out.telemetry, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(TELEMETRY_FIELDS)
+        for r in traced:
+            writer.writerows(_telemetry_rows(r["episode"], r["telemetry"]))
+    plan: LimitPlan | None = traced[0]["plan"]
+    if plan is not None:
+        with open(out.plan_trace, "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(PLAN_TRACE_FIELDS)
+            writer.writerows(
+                zip(*(np.round(a, 4).tolist() for a in (plan.s, plan.t, plan.v, plan.v_flying)), strict=True)
+            )
+    shown = summary["telemetry"]
+    lap = next(r for r in traced if r["episode"] == shown["episode"])
+    plot_telemetry(
+        lap["telemetry"], plan, lap_corners(lap["telemetry"], plan), out.telemetry_figure,
+        title=f"{_title(summary)}, episode {shown['episode']}", note=shown.get("note", ""),
+    )  # fmt: skip
+
+
+def _telemetry_rows(episode: int, trace: LapTrace) -> list[list[Any]]:
+    """``TELEMETRY_FIELDS`` rows of one lap (empty plan cells without a plan)."""
+    columns = [trace.s, trace.t, trace.v]
+    delta = trace.delta
+    if trace.t_plan is not None and trace.v_plan is not None and delta is not None:
+        columns += [trace.t_plan, trace.v_plan, delta]
+    rounded = [np.round(c, 4).tolist() for c in columns]
+    return [[episode, *row, *([""] * (6 - len(row)))] for row in zip(*rounded, strict=True)]
 
 
 EPISODE_COLUMNS = ["episode", "completion", "lap_time_s", "ratio", "termination", "steps", "return"]
@@ -274,4 +420,18 @@ def format_summary(summary: Mapping[str, Any]) -> str:
         lines.append(f"{kind} t_ref {summary['t_ref_s']:.2f} s (from rest), ratio {ratio}")
     else:
         lines.append("physical limit: not computed for this car and track yet (t_ref_s: null)")
+    if summary.get("telemetry"):
+        lines.append(format_telemetry(summary["telemetry"]))
     return "\n".join(lines)
+
+
+def format_telemetry(telemetry: Mapping[str, Any]) -> str:
+    """The line on the time lost against the plan and where (``racekit train``, ``racekit evaluate``)."""
+    if telemetry.get("delta_t_s") is None:
+        return f"telemetry: {telemetry.get('note', 'no plan to compare with')}"
+    where = "over the lap" if telemetry["completed"] else f"over the {telemetry['distance_m']:.0f} m driven"
+    text = f"time lost against the plan: {telemetry['delta_t_s']:+.2f} s {where} (episode {telemetry['episode']})"
+    worst_corners = telemetry.get("worst_corners") or []
+    if worst_corners:
+        text += "; most in " + ", ".join(f"{w['corner']} {w['time_lost_s']:+.2f} s" for w in worst_corners)
+    return text

@@ -1,5 +1,5 @@
-"""Figures: the driven path coloured by speed (whole track and a zoomed section), and episode reward over training
-per stage."""
+"""Figures: the driven path coloured by speed (whole track and a zoomed section), the telemetry beside the limit's
+plan (speed and delta-time against distance), and episode reward over training per stage."""
 
 from __future__ import annotations
 
@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from racekit.run.limit_hook import LimitPlan
+from racekit.run.telemetry import Corner, LapTrace, worst
 from racekit.tracks import Track
 
 # Reference results drawn beside racekit's, one grey each (the first as the thesis's always was).
@@ -72,6 +74,59 @@ def plot_path(
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def plot_telemetry(
+    trace: LapTrace,
+    plan: LimitPlan | None,
+    corners: list[tuple[Corner, float | None]],
+    out: Path,
+    title: str = "",
+    note: str = "",
+) -> None:
+    """Speed against distance for the lap and the limit's plan from rest, the delta-time trace below (time lost
+    against the plan, rising where the lap is slower), the plan's corners shaded and the worst three marked.
+
+    Args:
+        trace: the lap's trace.
+        plan: the limit's plan (None: the lap's speed alone, and ``note`` where the delta would be).
+        corners: the plan's corners with what the lap lost in each (:func:`racekit.run.evaluation.lap_corners`).
+        out: the PNG to write.
+        title: the figure's title.
+        note: why there is no plan.
+    """
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig, (ax_v, ax_d) = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    if plan is not None:
+        ax_v.plot(plan.s, plan.v * 3.6, color="0.45", lw=1.2, label=f"plan ({plan.source}, from rest)")
+    ax_v.plot(trace.s, trace.v * 3.6, color="tab:blue", lw=1.2, label="lap")
+    ax_v.set_ylabel("speed (km/h)")
+    ax_v.legend(loc="lower right", fontsize=8)
+    ax_v.set_title(title, fontsize=10)
+    bad = {c.name: loss for c, loss in worst([(c, loss) for c, loss in corners if loss is not None])}
+    for corner, _ in corners:
+        for ax in (ax_v, ax_d):
+            ax.axvspan(
+                corner.s_start, corner.s_end, color="crimson" if corner.name in bad else "0.85", alpha=0.18, lw=0
+            )
+        text = corner.name + (f"\n{bad[corner.name]:+.2f} s" if corner.name in bad else "")
+        ax_v.annotate(
+            text, (corner.apex, 1.0), xycoords=("data", "axes fraction"), ha="center", va="top", fontsize=8,
+            color="crimson" if corner.name in bad else "0.3",
+        )  # fmt: skip
+    delta = trace.delta
+    if delta is not None:
+        ax_d.plot(trace.s, delta, color="tab:red", lw=1.2)
+        ax_d.axhline(0.0, color="0.5", lw=0.8)
+        ax_d.set_ylabel("time lost to plan (s)")
+        ax_d.set_title(f"delta-time: {delta[-1]:+.2f} s at {trace.distance_m:.0f} m", fontsize=9, loc="left")
+    else:
+        ax_d.text(0.5, 0.5, note or "no plan: no delta-time", ha="center", va="center", transform=ax_d.transAxes)
+        ax_d.set_yticks([])
+    ax_d.set_xlabel("distance along the centre line (m)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
     plt.close(fig)
 
 

@@ -13,8 +13,32 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from racekit.core.spec import ExperimentSpec
 from racekit.tracks import Track
+
+
+@dataclass(frozen=True)
+class LimitPlan:
+    """The limit's plan as a lap from rest, in the coordinates an evaluation's trajectory has: distance along the
+    track's centre line from the start line.
+
+    Args:
+        s: (N,) distance along the centre line, m: increasing, ``s[0] = 0``, ``s[-1]`` the track's length.
+        v: (N,) the plan's speed from rest, m/s (``v[0] = 0``).
+        t: (N,) the plan's time from the start, s: ``t[0] = 0``, ``t[-1]`` the limit's lap from rest
+            (:attr:`LimitReference.t_ref_s`).
+        v_flying: (N,) the plan's flying-lap speed, m/s: where its corners are (the launch is none).
+        source: what the plan is (``t_ref``: ``T_ref``'s solution; ``qss``: the minimum-curvature line's
+            quasi-steady speeds, scaled to the limit's lap time where that comes from another solve).
+    """
+
+    s: np.ndarray
+    v: np.ndarray
+    t: np.ndarray
+    v_flying: np.ndarray
+    source: str
 
 
 @dataclass(frozen=True)
@@ -25,11 +49,14 @@ class LimitReference:
         t_ref_s: minimum lap time from rest at the start line, s (None: no limit for this backend).
         t_ref_flying_s: the flying-lap limit, s.
         estimated: the limit comes from an envelope identified in the backend's own runs, not from its exact model.
+        plan: the plan that laps in ``t_ref_s`` (speed and time against distance), for the evaluation's telemetry
+            (None: no limit, or a provider without one).
     """
 
     t_ref_s: float | None
     t_ref_flying_s: float | None
     estimated: bool | None
+    plan: LimitPlan | None = None
 
 
 NO_LIMIT = LimitReference(None, None, None)

@@ -54,6 +54,22 @@ class EvalDir:
         return self.root / "path_zoom.png"
 
     @property
+    def telemetry(self) -> Path:
+        """``telemetry.csv``: each lap's time and speed against distance beside the limit's plan, and the time lost
+        against it (``delta_t_s``), over the distance it drove."""
+        return self.root / "telemetry.csv"
+
+    @property
+    def plan_trace(self) -> Path:
+        """``plan_trace.csv``: the limit's plan from rest, time and speed against distance, the whole lap."""
+        return self.root / "plan_trace.csv"
+
+    @property
+    def telemetry_figure(self) -> Path:
+        """``telemetry.png``: the best lap's speed beside the plan's, the delta-time trace, its worst corners."""
+        return self.root / "telemetry.png"
+
+    @property
     def gif(self) -> Path:
         """``lap.gif``: one lap (``racekit evaluate ... gif=true``)."""
         return self.root / "lap.gif"

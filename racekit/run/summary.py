@@ -38,6 +38,70 @@ EpisodeSummary = TypedDict(
 )
 
 
+class CornerSummary(TypedDict):
+    """One ``telemetry.corners`` entry: a corner of the limit's plan (:mod:`racekit.run.telemetry`) and what the
+    lap lost in it.
+
+    Keys:
+        name: ``T1``, ``T2``, ... by order along the lap.
+        label: the name with where it is, ``T3 (s=412-480 m)``.
+        s_start_m: its braking point, m along the centre line from the start line.
+        s_end_m: its exit, m (a corner across the start line ends or starts there).
+        apex_m: the plan's slowest point in it, m.
+        v_plan_apex_mps: the plan's (flying) speed there, m/s.
+        v_apex_mps: the lap's speed there, m/s (None: it did not get there).
+        time_lost_s: the growth of the delta-time trace across the corner, s (None: the lap did not reach it).
+    """
+
+    name: str
+    label: str
+    s_start_m: float
+    s_end_m: float
+    apex_m: float
+    v_plan_apex_mps: float
+    v_apex_mps: float | None
+    time_lost_s: float | None
+
+
+class WorstCorner(TypedDict):
+    """One ``telemetry.worst_corners`` entry.
+
+    Keys:
+        corner: the corner's label (``T3 (s=412-480 m)``).
+        time_lost_s: what the lap lost in it against the plan, s (> 0).
+    """
+
+    corner: str
+    time_lost_s: float
+
+
+class TelemetrySummary(TypedDict):
+    """``telemetry``: the best lap's speed and time against distance beside the limit's plan (the traces are in
+    ``telemetry.csv``, the figure in ``telemetry.png``).
+
+    Keys:
+        episode: the lap the numbers are of (the evaluation's best, :func:`racekit.run.evaluation.lap_score`).
+        plan: what the lap is set beside (``t_ref``: ``T_ref``'s solution from rest; ``qss``: the
+            minimum-curvature line's speeds at the estimated limit's pace); None: no limit, the lap's trace only.
+        distance_m: how far the lap got along the centre line, m.
+        completed: it drove the whole lap.
+        delta_t_s: the time it lost against the plan over that distance, s (at the finish: its lap time minus
+            ``t_ref_s``); None without a plan.
+        corners: every corner of the plan, in order along the lap.
+        worst_corners: the (up to) three corners that lost the most, most first.
+        note: what is missing and why (no limit for this backend).
+    """
+
+    episode: int
+    plan: str | None
+    distance_m: float
+    completed: bool
+    delta_t_s: float | None
+    corners: list[CornerSummary]
+    worst_corners: list[WorstCorner]
+    note: NotRequired[str]
+
+
 class TrainSummary(TypedDict):
     """``train``: how the run trained."""
 
@@ -71,8 +135,9 @@ class SummaryExtras(TypedDict, total=False):
 
 
 class EvalSummary(TypedDict):
-    """``summary.json`` (the README's contract): completion, laps, lap times, the limit and ratio, what ran,
-    then the :class:`SummaryExtras` its writer added."""
+    """``summary.json`` (the README's contract): completion, laps, lap times, the limit and ratio, what ran, the
+    best lap's :class:`TelemetrySummary` (absent where the episodes have no trajectories), then the
+    :class:`SummaryExtras` its writer added."""
 
     episodes: int
     completion: float
@@ -87,6 +152,7 @@ class EvalSummary(TypedDict):
     vehicle: str
     backend: str
     per_episode: list[EpisodeSummary]
+    telemetry: NotRequired[TelemetrySummary]
     model: NotRequired[str]
     selection: NotRequired[dict[str, Any]]
     train: NotRequired[TrainSummary]
