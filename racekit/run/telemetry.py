@@ -114,22 +114,34 @@ def lap_trace(
         completed: the lap reached the finish (the last row is past it).
     """
     t, distance, v = (np.asarray(a, dtype=np.float64) for a in (t, distance, v))
-    # The time the car first reached each distance: where it rolls back, the next rows only count once it has
-    # passed its furthest point again.
-    reach = np.maximum.accumulate(distance)
-    new = np.concatenate([[True], np.diff(reach) > 0.0])
-    reach, t_new, v_new = reach[new], t[new], v[new]
-    distance_m = length if completed else float(min(max(reach[-1], 0.0), length))
+    distance_m = length if completed else float(min(max(float(np.max(distance)), 0.0), length))
     full = grid(length, plan)
     s = np.append(full[full < distance_m], distance_m)
+    t_at, v_at = _first_reach(s, t, distance, v)
     t_plan = v_plan = None
     if plan is not None:
         t_plan = np.interp(s, plan.s, plan.t)
         v_plan = np.interp(s, plan.s, plan.v)
     return LapTrace(
-        s=s, t=np.interp(s, reach, t_new), v=np.interp(s, reach, v_new), t_plan=t_plan, v_plan=v_plan,
-        distance_m=distance_m, completed=completed,
+        s=s, t=t_at, v=v_at, t_plan=t_plan, v_plan=v_plan, distance_m=distance_m, completed=completed
     )  # fmt: skip
+
+
+def _first_reach(s: np.ndarray, t: np.ndarray, distance: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The time and speed at which the lap, linear between its rows, first reached each distance ``s`` (at most its
+    furthest): where a car rolls back, a distance counts when it passes it the first time, not again."""
+    if len(t) < 2:
+        return np.full(len(s), t[0] if len(t) else 0.0), np.full(len(s), v[0] if len(v) else 0.0)
+    # The furthest distance by the end of each step: the first step whose end reaches s crosses it.
+    furthest = np.maximum.accumulate(distance)[1:]
+    i = np.minimum(np.searchsorted(furthest, s, side="left"), len(t) - 2)
+    # Within that step the car starts short of s (its furthest before is) and ends at s or beyond.
+    gained = np.maximum(distance[i + 1] - distance[i], 1e-12)
+    frac = np.clip((s - distance[i]) / gained, 0.0, 1.0)
+    t_at = t[i] + frac * (t[i + 1] - t[i])
+    v_at = v[i] + frac * (v[i + 1] - v[i])
+    start = s <= distance[0]
+    return np.where(start, t[0], t_at), np.where(start, v[0], v_at)
 
 
 def find_corners(s: np.ndarray, v: np.ndarray) -> list[Corner]:
