@@ -181,6 +181,12 @@ def _ratio(summary: dict[str, Any] | None) -> float | None:
     return best / t_ref if (best is not None and t_ref) else None
 
 
+def _worst_corner(summary: dict[str, Any] | None) -> str | None:
+    """The corner the best lap lost the most in against the limit's plan (``T2 (s=544-777 m) +2.10 s``)."""
+    worst = ((summary or {}).get("telemetry") or {}).get("worst_corners") or []
+    return f"{worst[0]['corner']} {worst[0]['time_lost_s']:+.2f} s" if worst else None
+
+
 def _varying(members: list[Member]) -> dict[str, list[str]]:
     """Each member's overrides that not every member shares (all of them for a single run)."""
     if len(members) == 1:
@@ -191,7 +197,7 @@ def _varying(members: list[Member]) -> dict[str, list[str]]:
 
 MEMBER_COLUMNS = [
     "member", "overrides", "status", "completion", "laps", "best_lap_s", "mean_lap_s", "t_ref_s", "ratio",
-    "steps", "wall_time_s", "error",
+    "worst_corner", "steps", "wall_time_s", "error",
 ]  # fmt: skip
 
 
@@ -214,6 +220,7 @@ def member_rows(members: list[Member]) -> list[dict[str, Any]]:
                 "mean_lap_s": _lap(s, "mean"),
                 "t_ref_s": (s or {}).get("t_ref_s"),
                 "ratio": _ratio(s),
+                "worst_corner": _worst_corner(s),
                 "steps": steps,
                 "wall_time_s": train.get("wall_time_s"),
                 "error": m.error,
@@ -476,7 +483,8 @@ def write_csv(rows: list[dict[str, Any]], columns: list[str], path: Path) -> Non
 
 HEADERS = {
     "completion": "completion", "best_lap_s": "best lap (s)", "mean_lap_s": "mean lap (s)", "t_ref_s": "t_ref (s)",
-    "ratio": "ratio", "wall_time_s": "wall (s)", "train_episodes": "train episodes", "train_last_step": "last step",
+    "ratio": "ratio", "worst_corner": "worst corner", "wall_time_s": "wall (s)", "train_episodes": "train episodes",
+    "train_last_step": "last step",
     "train_mean_reward": "mean reward", "train_best_reward": "best reward", "eval_episodes": "eval episodes",
     "lap_vs_best_stage": "lap / best stage",
 }  # fmt: skip

@@ -25,9 +25,10 @@ from racekit.laptime.entry import LimitEntry
 from racekit.laptime.limit import solve_limit
 from racekit.run.evaluation import format_summary, lap_env, run_episodes, summarize, write_evaluation
 from racekit.run.limit_hook import limit_for
-from racekit.run.rundir import EvalDir
+from racekit.run.rundir import EvalDir, RunDir
 from racekit.run.summary import EvalSummary
 from racekit.tools.cli import main
+from racekit.tools.report import build_report
 from racekit.tracks import Track
 
 pytestmark = pytest.mark.slow
@@ -53,13 +54,16 @@ def oval(limit_cache: None) -> tuple[ExperimentSpec, Track, LimitEntry]:
 
 
 def _drive(oval: tuple[ExperimentSpec, Track, LimitEntry], line: Any, out: Path) -> tuple[EvalSummary, EvalDir]:
+    """One lap of the follower at 0.8 of ``line``'s speeds, evaluated into ``out`` as a run directory's ``eval/``."""
     spec, track, _ = oval
     env = lap_env(spec, track=track)
     records = run_episodes(spec, LineFollower(env, line, speed_scale=0.8), 1, env=env)
     summary = summarize(spec, records, track)
-    evaluation = EvalDir(out)
-    write_evaluation(summary, records, track, evaluation)
-    return summary, evaluation
+    run = RunDir(out)
+    run.hydra.mkdir(parents=True)
+    run.overrides.write_text("[]\n")
+    write_evaluation(summary, records, track, run.eval)
+    return summary, run.eval
 
 
 def test_the_plan_laps_from_rest_in_t_ref_along_the_centre_line(oval: tuple[ExperimentSpec, Track, LimitEntry]):
@@ -115,7 +119,14 @@ def test_a_slow_lap_loses_its_lap_time_minus_t_ref_growing_along_the_lap(
     assert out.telemetry_figure.stat().st_size > 20_000
     text = format_summary(summary)
     assert f"time lost against the plan: {telemetry['delta_t_s']:+.2f} s over the lap" in text
-    assert telemetry["worst_corners"][0]["corner"] in text
+    worst = telemetry["worst_corners"][0]
+    assert worst["corner"] in text
+    # `racekit report` names the worst corner in the run's row.
+    report, folder = build_report(tmp_path / "slow")
+    with open(folder / "members.csv") as handle:
+        (row,) = list(csv.DictReader(handle))
+    assert row["worst_corner"] == f"{worst['corner']} {worst['time_lost_s']:+.2f} s"
+    assert worst["corner"] in report
 
 
 def test_the_worst_corner_is_where_the_plan_is_fastest_against_the_lap(
