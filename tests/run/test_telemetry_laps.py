@@ -12,7 +12,7 @@ import csv
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -22,7 +22,7 @@ from racekit.core.spec import ExperimentSpec
 from racekit.envs.core import build_track
 from racekit.laptime.drivers.stanley import LineFollower
 from racekit.laptime.entry import LimitEntry
-from racekit.laptime.limit import solve_limit
+from racekit.laptime.limit import evaluation_plan, solve_limit
 from racekit.run.evaluation import format_summary, lap_env, run_episodes, summarize, write_evaluation
 from racekit.run.limit_hook import limit_for
 from racekit.run.rundir import EvalDir, RunDir
@@ -82,6 +82,16 @@ def test_the_plan_laps_from_rest_in_t_ref_along_the_centre_line(oval: tuple[Expe
     # own line: the centre line's distance at the line's speeds would be 4 % slower, the line cuts the bends).
     behind = plan.t[:-1][meet:] - np.asarray(entry["line"]["t"])[meet:]
     assert np.ptp(behind) < 0.005 and behind[0] == pytest.approx(entry["standing_start_loss_s"], abs=0.005)
+    # An estimated limit keeps no solution: its plan is the QSS line (no times of its own) at the limit's pace.
+    qss_line = {"source": "qss", **{k: entry["line"][k] for k in ("s", "x", "y", "speed")}}
+    t_pm = entry["t_pm_s"]
+    assert t_pm is not None
+    qss = evaluation_plan(
+        cast(LimitEntry, {**entry, "line": qss_line}), track, t_pm, t_pm + entry["standing_start_loss_s"]
+    )
+    assert qss is not None and qss.source == "qss"
+    assert qss.t[-1] == pytest.approx(t_pm + entry["standing_start_loss_s"], rel=1e-12)
+    assert qss.v[0] == 0.0 and np.all(np.diff(qss.t) > 0)
 
 
 def test_a_slow_lap_loses_its_lap_time_minus_t_ref_growing_along_the_lap(
