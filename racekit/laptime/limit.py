@@ -450,8 +450,12 @@ def evaluation_plan(entry: LimitEntry, track: Track, t_flying: float, t_standing
         s[i], index = proj.s[0], proj.index
     s = np.unwrap(s, period=length)
     s -= s[0]  # the line's first point is the start line's
-    if np.any(np.diff(s) <= 0.0) or s[-1] >= length:
+    # Inside a kink of a measured centre line a point of the line can project a little behind the one before; a
+    # step back by more than the grid's is the projection on another branch of the track, not the line's order.
+    back = float(np.max(-np.diff(s), initial=0.0))
+    if back > length / len(s) or s[-1] >= length:
         return None
+    s = np.maximum.accumulate(s)
     s = np.append(s, length)
     t_fly = np.append(t, t_end) * scale
     v_fly = np.append(v, v[0]) / scale

@@ -232,9 +232,9 @@ def _corner_summary(trace: LapTrace, corner: Corner, loss: float | None) -> Corn
     return {
         "name": corner.name,
         "label": corner.label(),
-        "s_start_m": round(corner.s_start, 1),
-        "s_end_m": round(corner.s_end, 1),
-        "apex_m": round(corner.apex, 1),
+        "s_start_m": round(corner.s_start, 2),
+        "s_end_m": round(corner.s_end, 2),
+        "apex_m": round(corner.apex, 2),
         "v_plan_apex_mps": round(corner.v_apex, 3),
         "v_apex_mps": round(float(np.interp(corner.apex, trace.s, trace.v)), 3) if reached else None,
         "time_lost_s": loss,

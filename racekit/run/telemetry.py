@@ -40,6 +40,8 @@ class Corner:
         s_end: the exit, m (``> s_start``).
         apex: the plan's slowest point in it, m.
         v_apex: the plan's flying speed there, m/s.
+        digits: decimals of the metres in its label (1 on a lap under 100 m: a DeepRacer track's corners are a few
+            metres long).
     """
 
     name: str
@@ -47,10 +49,11 @@ class Corner:
     s_end: float
     apex: float
     v_apex: float
+    digits: int = 0
 
     def label(self) -> str:
         """``T3 (s=412-480 m)``."""
-        return f"{self.name} (s={self.s_start:.0f}-{self.s_end:.0f} m)"
+        return f"{self.name} (s={self.s_start:.{self.digits}f}-{self.s_end:.{self.digits}f} m)"
 
 
 @dataclass(frozen=True)
@@ -177,7 +180,8 @@ def find_corners(s: np.ndarray, v: np.ndarray) -> list[Corner]:
             start, end = (start, length) if at >= start else (0.0, end)
         corners.append((start, end, at, float(w[apex])))
     corners.sort(key=lambda c: c[2])
-    return [Corner(f"T{i + 1}", a, b, c, vmin) for i, (a, b, c, vmin) in enumerate(corners)]
+    digits = 1 if length < 100.0 else 0
+    return [Corner(f"T{i + 1}", a, b, c, vmin, digits) for i, (a, b, c, vmin) in enumerate(corners)]
 
 
 def _prominence(w: np.ndarray, i: int) -> float:
