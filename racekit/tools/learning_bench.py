@@ -1,7 +1,7 @@
 """``racekit bench learning``: how fast presets learn to lap near the limit, over seeds, in wall time and env steps.
 
-Each preset trains once per seed, one run at a time (runs side by side would share the cores and time each other),
-for a fixed wall-clock budget (``budget.wall_s``), with a lap selection every ``select_every`` env steps. The
+Each preset trains once per seed, ``jobs`` runs at a time (default one; each run takes one core: at most one job
+per core), for a fixed wall-clock budget (``budget.wall_s``), with a lap selection every ``select_every`` env steps. The
 selection laps are the learning curve: the ratio of the best deterministic lap from rest so far to ``T_ref``, the
 lap the run would keep (:class:`racekit.run.runner.BestLap`). The benchmark writes, into ``out``:
 
@@ -26,6 +26,7 @@ import subprocess
 import sys
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,18 @@ BUILTIN_PRESETS: dict[str, list[str]] = {
     "default": [],
     "racing": ["experiment=racing"],
     "thesis": ["experiment=thesis"],
+    # The thesis's formulation (its observation, action, reward and terminations, SAC) on a two-stage schedule
+    # that reaches whole laps within minutes: the reference curve on any track (experiment=thesis's 8 stages of
+    # 400k steps spend a short budget on fractions of a lap).
+    "thesis_formulation": [
+        "observation=lidar_state",
+        "action=steer_rate",
+        "reward=speed2_steer_crash",
+        "termination=default",
+        "curriculum=quick",
+        "algo=sac",
+        "n_envs=1",
+    ],
 }
 
 
@@ -164,7 +177,8 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
     lines = [
         f"# Learning benchmark: {meta['track'] or 'the preset tracks'}, {meta['wall_s']:g} s of training per run",
         "",
-        f"Machine: {meta['machine']}; load average before / after: {meta['load_before']} / {meta['load_after']}.",
+        f"Machine: {meta['machine']}; load average before / after: {meta['load_before']} / {meta['load_after']}; "
+        f"{meta['jobs']} run(s) side by side (each one torch and one numba thread).",
         f"Command: `{meta['command']}`. Ratios: the deterministic lap from rest against `T_ref` (1.00 is the limit).",
         f"Classical baseline (LQR on the T_ref plan): {baseline:.3f}." if baseline else "No baseline ratio.",
         "",
@@ -231,11 +245,12 @@ def _load() -> str:
 
 
 def main(args: list[str]) -> int:
-    """``racekit bench learning [presets=a,b] [seeds=3] [wall_s=900] [track=NAME] [every=2000] [out=DIR]
-    [OVERRIDES]``: every other ``KEY=VALUE`` is an override of every run."""
+    """``racekit bench learning [presets=a,b] [seeds=3] [wall_s=900] [track=NAME] [every=2000] [jobs=1] [out=DIR]
+    [OVERRIDES]``: every other ``KEY=VALUE`` is an override of every run; ``jobs`` runs side by side (at most one
+    per core: each takes one core)."""
     options: dict[str, str] = {}
     extra: list[str] = []
-    keys = ("presets", "seeds", "wall_s", "track", "every", "out")
+    keys = ("presets", "seeds", "wall_s", "track", "every", "out", "jobs")
     for arg in args:
         key, sep, value = arg.partition("=")
         if sep and key in keys:
@@ -257,15 +272,21 @@ def main(args: list[str]) -> int:
     out = Path(options.get("out", f"outputs/bench_learning/{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
     out.mkdir(parents=True, exist_ok=True)
     meta = {
-        "track": track, "wall_s": wall_s, "load_before": _load(), "command": "racekit bench learning " + " ".join(args),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} "
-        f"{platform.python_version()}",
-    }  # fmt: skip
-    results = []
-    for preset in presets:
-        for seed in range(seeds):
-            run_dir = _train(preset, seed, out, wall_s, track, every, extra)
-            results.append(_read(preset, seed, run_dir))
+        "track": track,
+        "wall_s": wall_s,
+        "jobs": options.get("jobs", "1"),
+        "load_before": _load(),
+        "command": "racekit bench learning " + " ".join(args),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+    }
+    jobs = int(options.get("jobs", "1"))
+    if jobs < 1:
+        raise ConfigError("racekit bench learning: jobs >= 1")
+    runs = [(preset, seed) for preset in presets for seed in range(seeds)]
+    # Side by side only as many as there are cores for: each run takes one torch and one numba thread.
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        dirs = list(pool.map(lambda run: _train(run[0], run[1], out, wall_s, track, every, extra), runs))
+    results = [_read(preset, seed, run_dir) for (preset, seed), run_dir in zip(runs, dirs, strict=True)]
     baseline = baseline_ratio(track, out)
     meta["load_after"] = _load()
     print(write_results(results, out, baseline, meta))

@@ -1,6 +1,16 @@
 # One stage on the whole lap, every episode starting on the physical limit's plan (a point of the T_ref racing line
-# at its speed, jittered), a tenth of them from rest at the start line as the evaluation lap does.
+# at 70-100 % of its speed, jittered by up to 0.5 m and 3 degrees), a tenth of them from rest at the start line as
+# the evaluation lap does.
 stages:
   - {fraction: 1.0, steps: 40000}
 learning_starts: 100
-random_start: {enabled: true, from_plan: true, plan_speed: [0.7, 1.0], lateral_m: 0.5, heading_deg: 3.0, standing_share: 0.1}
+random_start:
+  enabled: true
+  from_plan: true
+  plan_speed: [0.7, 1.0]
+  standing_share: 0.1
+  lateral_m: 0.5
+  heading_deg: 3.0
+  speed_mps: 0.0
+  advance_fraction: null
+  offset_fraction: 0.0
