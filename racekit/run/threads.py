@@ -10,6 +10,7 @@ therefore takes one torch thread, and numba's threads only where a batch is big 
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
 
 import numba
@@ -64,4 +65,7 @@ def configure_threads(spec: ExperimentSpec) -> ThreadReport:
     torch.set_num_threads(n_torch)
     n_numba = min(numba_threads(spec, cores), numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
     numba.set_num_threads(n_numba)
+    if n_torch == 1 and "jax" not in sys.modules:
+        # sbx's JAX runs XLA's CPU kernels on every core unless told before it is first imported.
+        os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
     return ThreadReport(torch=n_torch, numba=n_numba, cores=cores)

@@ -41,18 +41,9 @@ BUILTIN_PRESETS: dict[str, list[str]] = {
     "default": [],
     "racing": ["experiment=racing"],
     "thesis": ["experiment=thesis"],
-    # The thesis's formulation (its observation, action, reward and terminations, SAC) on a two-stage schedule
-    # that reaches whole laps within minutes: the reference curve on any track (experiment=thesis's 8 stages of
-    # 400k steps spend a short budget on fractions of a lap).
-    "thesis_formulation": [
-        "observation=lidar_state",
-        "action=steer_rate",
-        "reward=speed2_steer_crash",
-        "termination=default",
-        "curriculum=quick",
-        "algo=sac",
-        "n_envs=1",
-    ],
+    # The thesis's formulation on a two-stage schedule that reaches whole laps within minutes: the reference curve
+    # on any track (experiment=thesis's 8 stages of 400k steps spend a short budget on fractions of a lap).
+    "thesis_formulation": ["experiment=thesis_formulation"],
 }
 
 

@@ -2,7 +2,7 @@
 # at 70-100 % of its speed, jittered by up to 0.5 m and 3 degrees), a tenth of them from rest at the start line as
 # the evaluation lap does.
 stages:
-  - {fraction: 1.0, steps: 40000}
+  - {fraction: 1.0, steps: 150000}
 learning_starts: 100
 random_start:
   enabled: true
