@@ -84,12 +84,19 @@ class DeepRacerParams(Params):
     """Parameters of the ``deepracer`` track.
 
     Args:
-        route: one of the shipped AWS DeepRacer routes (:data:`~racekit.tracks.loaders.DEEPRACER_ROUTES`).
+        route: one of the shipped AWS DeepRacer routes (:data:`~racekit.tracks.loaders.DEEPRACER_ROUTES`: the file
+            stem, DeepRacer's WORLD_NAME), any letter case.
         reverse: drive it the other way.
+        dedupe: waypoint indexing: ``true`` drops repeated consecutive waypoints as today's DeepRacer simulator
+            does when it loads a route; ``false`` keeps every row of the file, as the 2018-2020 console did (reward
+            functions of that era that hard-code waypoint indices were written against it). The road is the same.
     """
 
-    route: str = Field("reinvent_base", description="shipped DeepRacer route: " + ", ".join(DEEPRACER_ROUTES))
+    route: str = Field(
+        "reinvent_base", description=f"shipped DeepRacer route ({len(DEEPRACER_ROUTES)}): its file stem, WORLD_NAME"
+    )
     reverse: bool = False
+    dedupe: bool = Field(True, description="drop repeated waypoints as today's simulator (false: the 2018-20 console)")
 
     @field_validator("route", mode="before")
     @classmethod
@@ -123,12 +130,15 @@ class FileParams(Params):
         format: ``auto`` (by extension), ``deepracer`` or ``tum``.
         name: track name; defaults to the file stem.
         reverse: drive it the other way.
+        dedupe: for a DeepRacer route, drop repeated consecutive waypoints as today's simulator does (``false``:
+            keep them, as the 2018-2020 console did); see :class:`DeepRacerParams`.
     """
 
     path: str = Field(description="track file: DeepRacer route .npy or TUM .csv")
     format: Literal["auto", "deepracer", "tum"] = "auto"
     name: str | None = None
     reverse: bool = False
+    dedupe: bool = Field(True, description="DeepRacer .npy: drop repeated waypoints as today's simulator")
 
 
 @TRACKS.register("oval", OvalParams)
@@ -158,7 +168,7 @@ def build_generated(params: GeneratedParams) -> Track:
 @TRACKS.register("deepracer", DeepRacerParams)
 def build_deepracer(params: DeepRacerParams) -> Track:
     """AWS DeepRacer track from the shipped route files (Apache-2.0)."""
-    return _maybe_reversed(deepracer_route(params.route), params.reverse)
+    return _maybe_reversed(deepracer_route(params.route, dedupe=params.dedupe), params.reverse)
 
 
 @TRACKS.register("tum", TumParams)
@@ -174,4 +184,5 @@ def build_file(params: FileParams) -> Track:
     if not path.is_file():
         # Name the config key: the user fixes the config, not the loader.
         raise TrackError(f"track.path: file not found: {params.path} (resolved to {path.resolve()})")
-    return _maybe_reversed(load_track_file(path, format=params.format, name=params.name), params.reverse)
+    track = load_track_file(path, format=params.format, name=params.name, dedupe=params.dedupe)
+    return _maybe_reversed(track, params.reverse)

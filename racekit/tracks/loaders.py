@@ -9,18 +9,20 @@ a checkout.
 from __future__ import annotations
 
 import importlib.resources
+import warnings
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from racekit.core.errors import TrackError
+from racekit.tracks.repair import RouteRepairWarning, close_open_route, drop_repeated_rows, repair_route
 from racekit.tracks.track import Track, signed_area
 
 TrackFormat = Literal["auto", "deepracer", "tum"]
 
-#: Route files shipped in ``racekit/tracks/data/deepracer`` (file stem = route name).
-DEEPRACER_ROUTES: tuple[str, ...] = (
+#: The six routes shipped first (each has its own ``track=`` option named after the event).
+CLASSIC_ROUTES: tuple[str, ...] = (
     "reinvent_base",
     "reinvent_base_2020",
     "reInvent2019_track",
@@ -28,6 +30,17 @@ DEEPRACER_ROUTES: tuple[str, ...] = (
     "2024_reinvent_champ_ccw",
     "2022_summit_speedway",
 )
+
+
+def _shipped_routes() -> tuple[str, ...]:
+    """Every route file in ``racekit/tracks/data/deepracer`` (file stem = route name): the classic six first."""
+    folder = importlib.resources.files("racekit.tracks").joinpath("data", "deepracer")
+    stems = sorted(p.name[: -len(".npy")] for p in folder.iterdir() if p.name.endswith(".npy"))
+    return CLASSIC_ROUTES + tuple(s for s in stems if s not in CLASSIC_ROUTES)
+
+
+#: Route files shipped in ``racekit/tracks/data/deepracer`` (file stem = DeepRacer's WORLD_NAME = route name).
+DEEPRACER_ROUTES: tuple[str, ...] = _shipped_routes()
 #: Circuits shipped in ``racekit/tracks/data/tumftm`` (file stem = circuit name).
 TUM_CIRCUITS: tuple[str, ...] = (
     "Austin",
@@ -75,19 +88,26 @@ def _build(path: Path | str, **kwargs: object) -> Track:
         raise _fail(path, str(exc).replace(" point ", " row ")) from None
 
 
-def load_deepracer(path: Path | str, name: str | None = None, license: str | None = None) -> Track:
+def load_deepracer(
+    path: Path | str, name: str | None = None, license: str | None = None, dedupe: bool = False
+) -> Track:
     """Load an AWS DeepRacer route ``.npy`` file.
 
     The file is a float64 array (N, 6): ``[center_x, center_y, inner_x, inner_y, outer_x, outer_y]`` in metres; it
-    is a closed loop (row 0 repeated as row N-1, which is allowed but not required). Inner/outer are the geometric
-    borders; they become left/right from the centre line's orientation (counter-clockwise: left = inner). The
-    borders are used as the edges as they are. All rows, duplicates and closing row included, are kept in
-    ``waypoints_raw`` so DeepRacer waypoint indices stay valid.
+    is a closed loop when row 0 is repeated as row N-1. Inner/outer are the geometric borders; they become left/right
+    from the centre line's orientation (counter-clockwise: left = inner). The borders are used as the edges as they
+    are, except where DeepRacer's loader accepts a file that makes no valid road (an open route, swapped, pinched or
+    crossing borders): those rows are repaired (:mod:`racekit.tracks.repair`) with a :class:`RouteRepairWarning`
+    naming the file and the change. The rows (closing row included) are kept in ``waypoints_raw`` and
+    ``borders_raw`` so DeepRacer waypoint indices stay valid.
 
     Args:
         path: the ``.npy`` file.
         name: track name; defaults to the file stem.
         license: licence string to record on the track (``None`` for a user's file).
+        dedupe: drop consecutive rows with a repeated centre point, as today's DeepRacer simulator does when it
+            loads a route (``True``), or keep every row as the 2018-2020 console did (``False``). Only the
+            waypoint list and its indices change: the road is the same.
     """
     path = Path(path)
     if not path.is_file():
@@ -107,11 +127,20 @@ def load_deepracer(path: Path | str, name: str | None = None, license: str | Non
     row = _first_bad_row(data)
     if row is not None:
         raise _fail(path, f"NaN or infinite value in row {row}")
+    if dedupe:
+        data, _ = drop_repeated_rows(data)
     if len(data) < 4:
         raise _fail(path, f"a track needs at least 4 points, got {len(data)} rows")
+    notes: list[str] = []
+    if not np.all(data[0] == data[-1]):
+        data, note = close_open_route(data)
+        notes.append(note)
+    data, repairs = repair_route(data)
+    notes += repairs
+    if notes:
+        warnings.warn(f"{path.name}: repaired on load: " + "; ".join(notes), RouteRepairWarning, stacklevel=2)
     centre, inner, outer = data[:, 0:2], data[:, 2:4], data[:, 4:6]
-    open_centre = centre[:-1] if np.all(centre[0] == centre[-1]) else centre
-    ccw = signed_area(open_centre) > 0.0
+    ccw = signed_area(centre[:-1]) > 0.0
     left, right = (inner, outer) if ccw else (outer, inner)
     return _build(
         path,
@@ -122,6 +151,7 @@ def load_deepracer(path: Path | str, name: str | None = None, license: str | Non
         left_edge=left,
         right_edge=right,
         waypoints_raw=centre.copy(),
+        borders_raw=data[:, 2:6].copy(),
         source=str(path),
         license=license,
     )
@@ -202,7 +232,9 @@ def load_tum(path: Path | str, name: str | None = None, license: str | None = No
     )
 
 
-def load_track_file(path: Path | str, format: TrackFormat = "auto", name: str | None = None) -> Track:
+def load_track_file(
+    path: Path | str, format: TrackFormat = "auto", name: str | None = None, dedupe: bool = False
+) -> Track:
     """Load a track file.
 
     Args:
@@ -210,6 +242,8 @@ def load_track_file(path: Path | str, format: TrackFormat = "auto", name: str | 
         format: ``"deepracer"``, ``"tum"``, or ``"auto"`` to choose by extension (``.npy`` -> deepracer,
             ``.csv`` -> tum).
         name: track name; defaults to the file stem.
+        dedupe: for a DeepRacer route, drop repeated consecutive waypoints as today's simulator does
+            (:func:`load_deepracer`); a TUM file has none to drop.
 
     Raises:
         TrackError: naming the file (and row) for any problem.
@@ -226,7 +260,7 @@ def load_track_file(path: Path | str, format: TrackFormat = "auto", name: str | 
                 path, f"cannot tell the format from the extension '{suffix}'; use .npy (DeepRacer) or .csv (TUM)"
             )
     if format == "deepracer":
-        return load_deepracer(path, name=name)
+        return load_deepracer(path, name=name, dedupe=dedupe)
     if format == "tum":
         return load_tum(path, name=name)
     raise TrackError(f"{path}: unknown track format '{format}'; choose auto, deepracer or tum")
@@ -245,16 +279,17 @@ def _resolve(name: str, choices: tuple[str, ...], what: str) -> str:
     raise TrackError(f"unknown {what} '{name}'. Shipped: {', '.join(choices)}")
 
 
-def deepracer_route(route: str) -> Track:
+def deepracer_route(route: str, dedupe: bool = False) -> Track:
     """One of the shipped DeepRacer routes (see :data:`DEEPRACER_ROUTES`), with its licence recorded.
 
     Args:
         route: route name, e.g. ``"reinvent_base"`` (case-insensitive).
+        dedupe: drop repeated consecutive waypoints as today's simulator does (see :func:`load_deepracer`).
     """
     route = _resolve(route, DEEPRACER_ROUTES, "DeepRacer route")
     resource = _shipped("deepracer", f"{route}.npy")
     with importlib.resources.as_file(resource) as file:
-        track = load_deepracer(file, name=route, license=DEEPRACER_LICENSE)
+        track = load_deepracer(file, name=route, license=DEEPRACER_LICENSE, dedupe=dedupe)
     track.source = f"racekit/tracks/data/deepracer/{route}.npy"  # the temporary path of a zipped install means nothing
     return track
 

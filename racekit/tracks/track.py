@@ -209,6 +209,8 @@ class Track:
             union of the per-segment road quadrilaterals (valid, for drawing and rough tests only, it cannot tell
             the two levels of the bridge apart), and on-road tests must use a projection made with ``hint`` so
             that a car on the bridge is tested against the bridge, not the road below.
+        borders_raw: (K', 4) the source's border rows ``[inner_x, inner_y, outer_x, outer_y]`` beside
+            ``waypoints_raw`` (a DeepRacer route's, after any repair), in driving order; ``None`` for other tracks.
 
     Raises:
         TrackError: NaN/inf values, fewer than 4 distinct points, a width <= 0 (naming the point), an edge point on
@@ -234,6 +236,7 @@ class Track:
     edge_segments: np.ndarray  # (2N, 4) [x0, y0, x1, y1]: left edge segments, then right edge segments
     waypoints_raw: np.ndarray  # (K, 2) centre points as in the source, duplicates and closing point kept
     raw_index: np.ndarray  # (N,) int: row of waypoints_raw (= of the input) of each geometry vertex
+    borders_raw: np.ndarray | None  # (K, 4) a DeepRacer route's inner and outer border rows beside waypoints_raw
     source: str
     license: str | None
     allow_self_crossing: bool
@@ -251,6 +254,7 @@ class Track:
         source: str = "",
         license: str | None = None,
         allow_self_crossing: bool = False,
+        borders_raw: np.ndarray | None = None,
     ) -> None:
         self.name = name
         self.source = source
@@ -261,6 +265,13 @@ class Track:
         k = len(points)
         _check_finite("centre", points)
         self.waypoints_raw = points.copy() if waypoints_raw is None else _as_points("waypoints_raw", waypoints_raw)
+        self.borders_raw = None
+        if borders_raw is not None:
+            self.borders_raw = np.array(borders_raw, dtype=np.float64)
+            if self.borders_raw.shape != (len(self.waypoints_raw), 4):
+                want = f"({len(self.waypoints_raw)}, 4)"
+                raise TrackError(f"borders_raw must have shape {want}, got {self.borders_raw.shape}")
+            self.borders_raw.setflags(write=False)
 
         edges: dict[str, np.ndarray | None] = {"left_edge": left_edge, "right_edge": right_edge}
         widths: dict[str, np.ndarray | float | None] = {"w_left": w_left, "w_right": w_right}
@@ -677,6 +688,9 @@ class Track:
         raw = self.waypoints_raw
         closed = len(raw) > 1 and bool(np.all(raw[0] == raw[-1]))
         raw_rev = raw[::-1].copy() if closed else np.roll(raw[::-1], 1, axis=0)
+        borders = self.borders_raw
+        if borders is not None:  # reversed like the centre rows, as DeepRacer reverses every array
+            borders = borders[::-1].copy() if closed else np.roll(borders[::-1], 1, axis=0)
         track = Track(
             name=self.name[: -len("_reversed")] if self.name.endswith("_reversed") else f"{self.name}_reversed",
             centre=self.centre[order],
@@ -686,6 +700,7 @@ class Track:
             left_edge=self.right_edge[order],
             right_edge=self.left_edge[order],
             waypoints_raw=raw_rev,
+            borders_raw=borders,
             source=self.source,
             license=self.license,
             allow_self_crossing=self.allow_self_crossing,

@@ -19,22 +19,12 @@ MODEL_POINT_AHEAD_M = 0.14
 
 
 def _route_borders(track: Track) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(inner, outer)`` rows of the DeepRacer ``.npy`` file the track was loaded from, in driving order; None
-    for other tracks."""
-    if not track.source.endswith(".npy"):
+    """``(inner, outer)`` border rows of the DeepRacer route the track was loaded from, in driving order and beside
+    its waypoints (repaired where the loader repaired the file); None for other tracks."""
+    borders = getattr(track, "borders_raw", None)
+    if borders is None or len(borders) != len(track.waypoints_raw):
         return None
-    try:
-        data = np.load(track.source, allow_pickle=False)
-    except (OSError, ValueError):
-        return None
-    raw = np.asarray(track.waypoints_raw)
-    if data.ndim != 2 or data.shape[1] != 6 or data.shape[0] != raw.shape[0]:
-        return None
-    if np.array_equal(data[:, 0:2], raw):
-        return data[:, 2:4], data[:, 4:6]
-    if np.array_equal(data[::-1, 0:2], raw):  # track.reverse=true: DeepRacer reverses every array
-        return data[::-1, 2:4], data[::-1, 4:6]
-    return None
+    return np.asarray(borders[:, 0:2]), np.asarray(borders[:, 2:4])
 
 
 class DeepRacerGeometry:
@@ -57,7 +47,7 @@ class DeepRacerGeometry:
         self.is_ccw = bool(signed_area(np.asarray(track.centre)) > 0.0)
         inner, outer = (track.left_edge, track.right_edge) if self.is_ccw else (track.right_edge, track.left_edge)
         borders = _route_borders(track)
-        if borders is not None:  # a DeepRacer route: its own border rows, every one (racekit may merge near points)
+        if borders is not None:  # a DeepRacer route: its own border rows, every one (racekit merges repeated points)
             inner, outer = borders
         self.inner = shapely.LinearRing(np.asarray(inner))
         self.outer = shapely.LinearRing(np.asarray(outer))

@@ -2,3 +2,4 @@
 type: deepracer
 route: reinvent_base
 reverse: false
+dedupe: true

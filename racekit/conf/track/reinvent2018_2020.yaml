@@ -2,3 +2,4 @@
 type: deepracer
 route: reinvent_base_2020
 reverse: false
+dedupe: true

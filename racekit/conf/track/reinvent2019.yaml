@@ -2,3 +2,4 @@
 type: deepracer
 route: reInvent2019_track
 reverse: false
+dedupe: true

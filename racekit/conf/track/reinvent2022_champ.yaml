@@ -2,3 +2,4 @@
 type: deepracer
 route: 2022_reinvent_champ_ccw
 reverse: false
+dedupe: true

@@ -2,3 +2,4 @@
 type: deepracer
 route: 2024_reinvent_champ_ccw
 reverse: false
+dedupe: true

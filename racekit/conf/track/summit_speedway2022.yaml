@@ -2,3 +2,4 @@
 type: deepracer
 route: 2022_summit_speedway
 reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route 2022_april_open (50.30 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: 2022_april_open
+reverse: false
+dedupe: true

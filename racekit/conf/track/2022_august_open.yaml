@@ -1,0 +1,5 @@
+# AWS DeepRacer route 2022_august_open (43.31 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: 2022_august_open
+reverse: false
+dedupe: true

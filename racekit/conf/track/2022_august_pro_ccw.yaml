@@ -1,0 +1,5 @@
+# AWS DeepRacer route 2022_august_pro_ccw (63.86 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: 2022_august_pro_ccw
+reverse: false
+dedupe: true

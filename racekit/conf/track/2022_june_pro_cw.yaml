@@ -1,0 +1,5 @@
+# AWS DeepRacer route 2022_june_pro_cw (58.60 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: 2022_june_pro_cw
+reverse: false
+dedupe: true

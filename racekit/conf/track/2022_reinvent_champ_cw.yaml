@@ -1,0 +1,5 @@
+# AWS DeepRacer route 2022_reinvent_champ_cw (33.28 m, 0.95 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: 2022_reinvent_champ_cw
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route 2022_september_open_cw (45.26 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: 2022_september_open_cw
+reverse: false
+dedupe: true

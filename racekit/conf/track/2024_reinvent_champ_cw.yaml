@@ -1,0 +1,5 @@
+# AWS DeepRacer route 2024_reinvent_champ_cw (25.11 m, 0.76 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: 2024_reinvent_champ_cw
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route Albert (51.39 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: Albert
+reverse: false
+dedupe: true

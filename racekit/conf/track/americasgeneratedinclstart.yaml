@@ -1,0 +1,5 @@
+# AWS DeepRacer route AmericasGeneratedInclStart (39.07 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: AmericasGeneratedInclStart
+reverse: false
+dedupe: true

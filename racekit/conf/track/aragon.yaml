@@ -1,0 +1,5 @@
+# AWS DeepRacer route Aragon (59.92 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: Aragon
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route arctic_open (42.22 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: arctic_open
+reverse: false
+dedupe: true

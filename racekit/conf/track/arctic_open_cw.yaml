@@ -1,0 +1,5 @@
+# AWS DeepRacer route arctic_open_cw (42.19 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: arctic_open_cw
+reverse: false
+dedupe: true

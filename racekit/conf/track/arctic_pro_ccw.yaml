@@ -1,0 +1,5 @@
+# AWS DeepRacer route arctic_pro_ccw (59.48 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: arctic_pro_ccw
+reverse: false
+dedupe: true

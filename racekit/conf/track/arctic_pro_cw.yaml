@@ -1,0 +1,5 @@
+# AWS DeepRacer route arctic_pro_cw (59.48 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: arctic_pro_cw
+reverse: false
+dedupe: true

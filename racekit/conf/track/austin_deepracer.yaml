@@ -1,0 +1,5 @@
+# AWS DeepRacer route Austin (59.35 m, 1.43 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: Austin
+reverse: false
+dedupe: true

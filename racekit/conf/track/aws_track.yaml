@@ -1,0 +1,5 @@
+# AWS DeepRacer route AWS_track (69.25 m, 0.84 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: AWS_track
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route Belille (60.06 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: Belille
+reverse: false
+dedupe: true

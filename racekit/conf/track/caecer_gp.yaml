@@ -1,0 +1,5 @@
+# AWS DeepRacer route caecer_gp (73.16 m, 1.08 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: caecer_gp
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route China_track (22.92 m, 0.79 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: China_track
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route dubai_open (40.66 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: dubai_open
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route dubai_open_cw (40.61 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: dubai_open_cw
+reverse: false
+dedupe: true

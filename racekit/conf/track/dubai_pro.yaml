@@ -1,0 +1,5 @@
+# AWS DeepRacer route dubai_pro (64.95 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: dubai_pro
+reverse: false
+dedupe: true

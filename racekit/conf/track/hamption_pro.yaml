@@ -1,0 +1,5 @@
+# AWS DeepRacer route hamption_pro (60.74 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: hamption_pro
+reverse: false
+dedupe: true

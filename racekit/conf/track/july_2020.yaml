@@ -1,0 +1,5 @@
+# AWS DeepRacer route July_2020 (59.91 m, 0.91 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: July_2020
+reverse: false
+dedupe: true

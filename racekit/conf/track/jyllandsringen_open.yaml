@@ -1,0 +1,5 @@
+# AWS DeepRacer route jyllandsringen_open (46.12 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: jyllandsringen_open
+reverse: false
+dedupe: true

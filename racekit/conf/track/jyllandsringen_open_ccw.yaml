@@ -1,0 +1,5 @@
+# AWS DeepRacer route jyllandsringen_open_ccw (46.07 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: jyllandsringen_open_ccw
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route jyllandsringen_open_cw (46.07 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: jyllandsringen_open_cw
+reverse: false
+dedupe: true

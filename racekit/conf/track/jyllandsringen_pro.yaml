@@ -1,0 +1,5 @@
+# AWS DeepRacer route jyllandsringen_pro (62.03 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: jyllandsringen_pro
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route jyllandsringen_pro_cw (62.13 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: jyllandsringen_pro_cw
+reverse: false
+dedupe: true

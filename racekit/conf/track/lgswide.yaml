@@ -1,0 +1,5 @@
+# AWS DeepRacer route LGSWide (38.03 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: LGSWide
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route Mexico_track (20.51 m, 0.79 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: Mexico_track
+reverse: false
+dedupe: true

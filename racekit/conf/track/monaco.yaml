@@ -1,0 +1,5 @@
+# AWS DeepRacer route Monaco (60.27 m, 1.45 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: Monaco
+reverse: false
+dedupe: true

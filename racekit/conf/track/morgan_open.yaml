@@ -1,0 +1,5 @@
+# AWS DeepRacer route morgan_open (45.04 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: morgan_open
+reverse: false
+dedupe: true

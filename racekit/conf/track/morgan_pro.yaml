@@ -1,0 +1,5 @@
+# AWS DeepRacer route morgan_pro (59.27 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: morgan_pro
+reverse: false
+dedupe: true

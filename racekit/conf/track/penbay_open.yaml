@@ -1,0 +1,5 @@
+# AWS DeepRacer route penbay_open (68.68 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: penbay_open
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route penbay_open_ccw (68.67 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: penbay_open_ccw
+reverse: false
+dedupe: true

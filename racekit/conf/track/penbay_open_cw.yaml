@@ -1,0 +1,5 @@
+# AWS DeepRacer route penbay_open_cw (68.67 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: penbay_open_cw
+reverse: false
+dedupe: true

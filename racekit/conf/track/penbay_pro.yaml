@@ -1,0 +1,5 @@
+# AWS DeepRacer route penbay_pro (89.24 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: penbay_pro
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route penbay_pro_cw (89.24 m, 1.07 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: penbay_pro_cw
+reverse: false
+dedupe: true

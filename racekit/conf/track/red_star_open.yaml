@@ -1,0 +1,5 @@
+# AWS DeepRacer route red_star_open (43.49 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: red_star_open
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route red_star_pro (68.90 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: red_star_pro
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route reInvent2019_track_ccw (23.09 m, 1.06 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: reInvent2019_track_ccw
+reverse: false
+dedupe: true

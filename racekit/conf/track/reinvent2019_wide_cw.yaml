@@ -1,0 +1,5 @@
+# AWS DeepRacer route reInvent2019_wide_cw (16.60 m, 1.06 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: reInvent2019_wide_cw
+reverse: false
+dedupe: true

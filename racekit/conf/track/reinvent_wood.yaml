@@ -1,0 +1,5 @@
+# AWS DeepRacer route reinvent_wood (17.71 m, 0.76 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: reinvent_wood
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route Singapore_building (60.47 m, 1.45 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: Singapore_building
+reverse: false
+dedupe: true

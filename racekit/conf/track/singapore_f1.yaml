@@ -1,0 +1,5 @@
+# AWS DeepRacer route Singapore_f1 (60.47 m, 1.45 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: Singapore_f1
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route Spain_track (60.00 m, 0.91 m wide, clockwise), Apache-2.0.
+type: deepracer
+route: Spain_track
+reverse: false
+dedupe: true

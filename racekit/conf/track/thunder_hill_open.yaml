@@ -1,0 +1,5 @@
+# AWS DeepRacer route thunder_hill_open (40.91 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: thunder_hill_open
+reverse: false
+dedupe: true

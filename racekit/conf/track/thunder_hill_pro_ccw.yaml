@@ -1,0 +1,5 @@
+# AWS DeepRacer route thunder_hill_pro_ccw (59.11 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: thunder_hill_pro_ccw
+reverse: false
+dedupe: true

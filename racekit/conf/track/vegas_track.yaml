@@ -1,0 +1,5 @@
+# AWS DeepRacer route Vegas_track (22.55 m, 1.07 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: Vegas_track
+reverse: false
+dedupe: true

@@ -1,0 +1,5 @@
+# AWS DeepRacer route Virtual_May19_Train_track (19.45 m, 0.74 m wide, counter-clockwise), Apache-2.0.
+type: deepracer
+route: Virtual_May19_Train_track
+reverse: false
+dedupe: true
