@@ -17,6 +17,7 @@ from racekit.tracks import (
     tum_circuit,
 )
 from racekit.tracks.loaders import DEEPRACER_LICENSE, TUM_LICENSE
+from racekit.tracks.repair import RouteRepairWarning
 
 DATA = importlib.resources.files("racekit.tracks").joinpath("data")
 
@@ -66,9 +67,9 @@ def test_all_deepracer_routes_load() -> None:
         "2024_reinvent_champ_ccw": (25.107, 86, 0.762),
         "2022_summit_speedway": (25.173, 127, 1.067),
     }
-    for route in DEEPRACER_ROUTES:
+    assert len(DEEPRACER_ROUTES) == 6 + 117  # the classic six and the rest of the simulator's library
+    for route, (length, rows, width) in expected.items():
         track = deepracer_route(route)
-        length, rows, width = expected[route]
         assert track.length == pytest.approx(length, abs=0.01), route
         assert len(track.waypoints_raw) == rows
         assert np.mean(track.w_left + track.w_right) == pytest.approx(width, abs=0.015), route
@@ -202,11 +203,15 @@ def test_width_not_positive(tmp_path: Path) -> None:
     rows[41, 2] = -2.0
     with pytest.raises(TrackError, match=r"negative\.csv: w_tr_right_m must be > 0.*row 41"):
         load_track_file(_write_tum(tmp_path / "negative.csv", rows))
+    # DeepRacer's loader takes a pinched route as it is: racekit repairs the row and says so.
     dr = _deepracer_rows()
     dr[50, 2:4] = dr[50, 0:2]  # inner border on the centre line: zero width
     np.save(tmp_path / "zero.npy", dr)
-    with pytest.raises(TrackError, match=r"zero\.npy: w_left .*must be > 0.*row 50"):
-        load_track_file(tmp_path / "zero.npy")
+    with pytest.warns(RouteRepairWarning, match=r"zero\.npy: repaired on load: inner border .*row 50: on the centre"):
+        track = load_track_file(tmp_path / "zero.npy")
+    row = int(np.flatnonzero(track.raw_index == 50)[0])
+    assert track.w_left[row] == pytest.approx(0.5 * (track.w_left[row - 1] + track.w_left[row + 1]), rel=0.02)
+    assert track.polygon.is_valid
 
 
 def test_crossing_borders(tmp_path: Path) -> None:
@@ -214,16 +219,36 @@ def test_crossing_borders(tmp_path: Path) -> None:
     rows[100, 3] = 400.0  # a left edge spike that cuts across the circuit
     with pytest.raises(TrackError, match=r"spike\.csv: the track edges cross near \("):
         load_track_file(_write_tum(tmp_path / "spike.csv", rows))
+
+def test_deepracer_routes_that_deepracer_accepts_are_repaired_not_refused(tmp_path: Path) -> None:
+    good = deepracer_route("reinvent_base")
     dr = _deepracer_rows()
     dr[[60, 61], 2:4] = dr[[61, 60], 2:4]  # two inner border points swapped: the border crosses itself
     np.save(tmp_path / "twisted.npy", dr)
-    with pytest.raises(TrackError, match=r"twisted\.npy: the track edges cross near \("):
-        load_track_file(tmp_path / "twisted.npy")
+    with pytest.warns(RouteRepairWarning, match=r"twisted\.npy: .*borders crossed; inner border rows 58, .*61"):
+        twisted = load_track_file(tmp_path / "twisted.npy")
+    assert twisted.polygon.is_valid
+    # Only the inner border near the crossing moved, by less than the road is wide; the outer one is the file's.
+    np.testing.assert_array_equal(twisted.right_edge, good.right_edge)
+    moved = np.flatnonzero(np.any(twisted.left_edge != good.left_edge, axis=1))
+    assert set(twisted.raw_index[moved]) <= set(range(58, 63))
+    assert np.max(np.linalg.norm(twisted.left_edge - good.left_edge, axis=1)) < 0.76
     dr = _deepracer_rows()
     dr[:, 2:6] = dr[:, [4, 5, 2, 3]]  # inner and outer swapped: the borders are on the wrong sides
     np.save(tmp_path / "swapped.npy", dr)
-    with pytest.raises(TrackError, match=r"swapped\.npy: .*not on the left"):
-        load_track_file(tmp_path / "swapped.npy")
+    with pytest.warns(RouteRepairWarning, match=r"swapped\.npy: .*border columns were swapped"):
+        swapped = load_track_file(tmp_path / "swapped.npy")
+    np.testing.assert_array_equal(swapped.left_edge, good.left_edge)
+    np.testing.assert_array_equal(swapped.borders_raw, dr[:, [4, 5, 2, 3]])
+    # An open route (DeepRacer drives it as a line): closed into a loop that starts with the file's rows.
+    with pytest.warns(RouteRepairWarning, match=r"Straight_track\.npy: .*an open route .*rows 22-58 added"):
+        straight = deepracer_route("Straight_track")
+    raw = np.load(_shipped_path("deepracer", "Straight_track.npy"))
+    np.testing.assert_array_equal(straight.waypoints_raw[:22], raw[:, 0:2])
+    np.testing.assert_array_equal(straight.borders_raw[:22], raw[:, 2:6])
+    # Two 5.71 m legs 1.22 m apart joined by two U-turns of radius 0.61 m: 2 x 5.707 + 2 x pi x 0.61 (chords).
+    assert straight.length == pytest.approx(2 * 5.707 + 2 * np.pi * 0.6096, rel=0.005)
+    assert straight.polygon.is_valid and straight.w_left.min() > 0.3 and straight.w_right.min() > 0.3
 
 
 def test_wrong_columns(tmp_path: Path) -> None:
