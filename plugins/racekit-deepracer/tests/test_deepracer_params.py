@@ -112,24 +112,44 @@ def test_closest_waypoints_by_bisection_wrap_to_the_duplicate_of_point_zero() ->
 
 
 def test_duplicate_waypoints_are_kept_and_bisection_steps_over_them() -> None:
+    """track.dedupe=false: the 2018-2020 console's indexing, every row of the file a waypoint."""
     for name, option, n in (
         ("reinvent_base_2020", "reinvent2018_2020", 71),
         ("reInvent2019_track", "reinvent2019", 155),
     ):
-        core = start_line_core(deepracer_spec(f"track={option}"))
+        core = start_line_core(deepracer_spec(f"track={option}", "track.dedupe=false"))
         waypoints = Session.of(core.world).last.as_dict(0)["waypoints"]
         assert len(waypoints) == n == len(route(name))
     rows = route("reInvent2019_track")
     assert waypoints[38] == waypoints[39] == tuple(rows[38, 0:2])  # the file's duplicate rows, both kept
     # Rows 38 and 39 share one arc position: bisect_right puts a point just past them at [39, 40], one just before
     # at [37, 38], as DeepRacer's code does.
+    assert _closest_around_the_duplicate(core, rows) == [[37, 38], [39, 40]]
+
+
+def _closest_around_the_duplicate(core: RaceCore, rows: np.ndarray) -> list[list[int]]:
+    """closest_waypoints with the model point mid-way along the file's segments 37-38 and 39-40."""
     got = []
     for a, b in ((37, 38), (39, 40)):
         mid = 0.5 * (rows[a, 0:2] + rows[b, 0:2])
         t = (rows[b, 0:2] - rows[a, 0:2]) / np.linalg.norm(rows[b, 0:2] - rows[a, 0:2])
         car = mid - 0.14 * t
         got.append(params_at(core, [car[0]], [car[1]], [math.atan2(t[1], t[0])]).closest_waypoints[0].tolist())
-    assert got == [[37, 38], [39, 40]]
+    return got
+
+
+def test_dedupe_drops_the_repeated_waypoint_as_today_s_simulator() -> None:
+    """The default (track.dedupe=true): DeepRacer's _sanitize_waypoints drops row 39 (= row 38), so every index
+    after it is one lower than the console's; the road, progress and the rest are the same."""
+    rows = route("reInvent2019_track")
+    today = start_line_core(deepracer_spec("track=reinvent2019"))
+    console = start_line_core(deepracer_spec("track=reinvent2019", "track.dedupe=false"))
+    now, then = (Session.of(c.world).last.as_dict(0) for c in (today, console))
+    assert len(now["waypoints"]) == 154 and len(then["waypoints"]) == 155
+    assert now["waypoints"] == then["waypoints"][:39] + then["waypoints"][40:]
+    assert _closest_around_the_duplicate(today, rows) == [[37, 38], [38, 39]]
+    assert _closest_around_the_duplicate(console, rows) == [[37, 38], [39, 40]]
+    assert now["progress"] == then["progress"] and now["track_length"] == then["track_length"]
 
 
 def test_progress_rule_by_hand() -> None:
