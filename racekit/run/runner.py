@@ -27,6 +27,7 @@ from racekit.core.errors import CheckpointError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs.core import track_name
 from racekit.envs.vec_env import RaceVecEnv
+from racekit.run.budget import learn_exactly
 from racekit.run.checkpoints import Progress, atomic_write, remove_stale
 from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
@@ -48,7 +49,8 @@ class EpisodeLog(BaseCallback):
 
     def _on_training_start(self) -> None:
         n = self.training_env.num_envs
-        self.returns, self.lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
+        if self.returns is None or len(self.returns) != n:  # a stage learnt in two calls keeps its open episodes
+            self.returns, self.lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
         new = not self.path.exists()
         self.handle = open(self.path, "a", newline="")  # noqa: SIM115  # open across callbacks, closed at the end
         self.writer = csv.writer(self.handle)
@@ -250,8 +252,9 @@ def train(
             if spec.eval.select_every_steps and stage.fraction >= 1.0:
                 callbacks.append(BestLap(spec, run, progress, spec.eval.select_every_steps, track))
             try:
-                model.learn(
-                    total_timesteps=remaining,
+                learn_exactly(  # whole rollouts and a shortened last one: the stage trains `remaining` steps
+                    model,
+                    remaining,
                     callback=CallbackList(callbacks),
                     reset_num_timesteps=False,
                     progress_bar=spec.log.progress_bar and sys.stderr.isatty(),

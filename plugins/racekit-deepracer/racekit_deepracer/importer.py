@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,79 @@ HYPER_DEFAULTS: dict[str, Any] = {
 CONTROL_HZ = 15.0
 #: DRfC caps an iteration's experience at about this many steps (docs/deepracer.md s3.3).
 MAX_ROLLOUT_STEPS = 10_000
+#: What the simulator sends the car at most / least (rollout_agent_ctrl.py): speeds outside are clipped to these.
+SPEED_RANGE = (0.1, 4.0)
+STEER_LIMIT_DEG = 30.0
+
+
+class DeepRacerImportWarning(UserWarning):
+    """A DeepRacer file was imported with a default or a clip DeepRacer applied (the message names the key)."""
+
+
+def lenient_metadata(metadata: dict[str, Any], path: Path) -> tuple[dict[str, Any], list[str]]:
+    """``model_metadata.json`` as DeepRacer's ``parse_model_metadata`` and simulator take it, and what changed.
+
+    Missing keys get DeepRacer's defaults (``action_space_type`` discrete, ``training_algorithm`` clipped_ppo,
+    ``sensor`` the legacy camera, ``neural_network`` the shallow CNN, ``version`` 2 with a sensor list else 1); the
+    two type names are lower-cased and stripped as DeepRacer does; action speeds above 4 m/s or below 0.1 m/s
+    (2019 consoles allowed up to 8 m/s) and steering beyond +-30 degrees are clipped, as the simulator clips what it
+    sends the car. ``action_space`` stays required (DeepRacer refuses a file without one too).
+
+    Args:
+        metadata: the parsed file.
+        path: its path (for the messages).
+
+    Returns:
+        The metadata to import and one line per change, naming the key.
+    """
+    data = json.loads(json.dumps(metadata))  # a deep copy: the caller's dict stays as read
+    changes: list[str] = []
+    defaults = (
+        ("action_space_type", "discrete"),
+        ("training_algorithm", "clipped_ppo"),
+        ("neural_network", "DEEP_CONVOLUTIONAL_NETWORK_SHALLOW"),
+    )
+    version_default = "2" if "sensor" in data else "1"
+    if "sensor" not in data:
+        data["sensor"] = ["observation"]
+        changes.append("sensor: missing; DeepRacer's default ['observation'] (the legacy front camera)")
+    if "version" not in data:
+        data["version"] = version_default
+        changes.append(f"version: missing; DeepRacer's default '{version_default}' (2 with a sensor list, else 1)")
+    for key, default in defaults:
+        if key not in data:
+            data[key] = default
+            changes.append(f"{key}: missing; DeepRacer's default '{default}'")
+        elif key != "neural_network" and isinstance(data[key], str) and data[key] != data[key].lower().strip():
+            changes.append(f"{key}: '{data[key]}' read as '{data[key].lower().strip()}', as DeepRacer reads it")
+            data[key] = data[key].lower().strip()
+    space = data.get("action_space")
+    if data["action_space_type"] == "discrete" and isinstance(space, list):
+        for i, action in enumerate(space):
+            if not isinstance(action, dict):
+                continue
+            changes += _clip(action, "speed", *SPEED_RANGE, f"action_space[{i}].speed")
+            changes += _clip(action, "steering_angle", -STEER_LIMIT_DEG, STEER_LIMIT_DEG, f"action_space[{i}].steering_angle")
+    elif data["action_space_type"] == "continuous" and isinstance(space, dict):
+        for name, (lo, hi) in (("speed", SPEED_RANGE), ("steering_angle", (-STEER_LIMIT_DEG, STEER_LIMIT_DEG))):
+            bounds = space.get(name)
+            if isinstance(bounds, dict):
+                for end in ("low", "high"):
+                    changes += _clip(bounds, end, lo, hi, f"action_space.{name}.{end}")
+    return data, changes
+
+
+def _clip(holder: dict[str, Any], key: str, low: float, high: float, label: str) -> list[str]:
+    """Clip ``holder[key]`` to [low, high] in place; the change as a line (none when inside or not a number)."""
+    try:
+        value = float(holder[key])
+    except (KeyError, TypeError, ValueError):
+        return []
+    clipped = min(max(value, low), high)
+    if clipped == value:
+        return []
+    holder[key] = clipped
+    return [f"{label}: {value:g} clipped to {clipped:g} (DeepRacer's simulator sends the car at most {low:g}-{high:g})"]
 
 
 @dataclass
@@ -122,6 +196,12 @@ def overrides_from_files(
     result = Imported()
     notes = result.notes
     metadata = _read(metadata_path) if metadata_path is not None else {}
+    if metadata:
+        assert metadata_path is not None
+        metadata, changes = lenient_metadata(metadata, metadata_path)
+        for change in changes:
+            warnings.warn(f"{metadata_path.name}: {change}", DeepRacerImportWarning, stacklevel=2)
+        notes += [f"model_metadata {change}" for change in changes]
     hyper = {**HYPER_DEFAULTS, **(_read(hyper_path) if hyper_path is not None else {})}
     unknown = sorted(set(hyper) - set(HYPER_DEFAULTS))
     if unknown:

@@ -78,8 +78,15 @@ class DeepRacerRewardParams(TermParams):
         return SAMPLES_DIR / f"{self.sample}.py" if self.sample is not None else Path(self.file or "").expanduser()
 
 
-def load_reward_function(path: Path) -> Callable[[dict[str, Any]], Any]:
+def load_reward_function(path: Path, copy: int = 0) -> Callable[[dict[str, Any]], Any]:
     """Import ``path`` and return its ``reward_function``.
+
+    Each call imports a fresh module (its own globals and classes), so every car gets its own copy, as each
+    DeepRacer worker has: a function that keeps state in module globals or class attributes sees one car only.
+
+    Args:
+        path: the file.
+        copy: which car's copy (part of the module's name, for tracebacks and logs).
 
     Raises:
         RewardFunctionError: the file is missing, does not compile or import (naming the line), or defines no
@@ -87,7 +94,7 @@ def load_reward_function(path: Path) -> Callable[[dict[str, Any]], Any]:
     """
     if not path.is_file():
         raise RewardFunctionError(f"reward.file: {path}: file not found (resolved to {path.resolve()})")
-    name = f"racekit_deepracer_reward_{abs(hash(str(path.resolve())))}"
+    name = f"racekit_deepracer_reward_{abs(hash(str(path.resolve())))}_car{copy}"
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
         raise RewardFunctionError(f"reward.file: {path}: not a Python file")
@@ -176,7 +183,9 @@ def call_reward(fn: Callable[[dict[str, Any]], Any], path: Path, params: dict[st
 def deepracer(params: DeepRacerRewardParams, world: World) -> RewardTerm:
     """A DeepRacer reward_function(params) file (reward.file=PATH or reward.sample=ex1), called as DeepRacer does."""
     path = params.path
-    fn = load_reward_function(path)
+    # One copy per car (DeepRacer: one per worker), made as the batch's size becomes known; the first is loaded
+    # now so that a broken file stops the run before anything is built.
+    fns = [load_reward_function(path)]
     session = Session.of(world)
     root = run_dir() if params.simtrace else None
     writers: dict[bool, SimTraceWriter] = {}
@@ -185,9 +194,11 @@ def deepracer(params: DeepRacerRewardParams, world: World) -> RewardTerm:
         batch = session.params(ctx)
         n = batch.x.shape[0]
         out = np.zeros(n)
+        while len(fns) < n:
+            fns.append(load_reward_function(path, copy=len(fns)))
         for i in np.flatnonzero(ctx.steps >= 2):  # the prepare step (steps == 1) is not rewarded
             car = batch.as_dict(int(i))
-            out[i] = call_reward(fn, path, car)
+            out[i] = call_reward(fns[i], path, car)
         session.last_reward = out
         if root is not None:
             # Episodes from the start line (random_start None: evaluation laps) go to an evaluation trace.

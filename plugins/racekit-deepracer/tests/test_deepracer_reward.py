@@ -125,3 +125,50 @@ def test_a_raising_function_stops_training_with_exit_2_and_keeps_the_checkpoint(
     assert progress["checkpoint"] and 128 <= progress["total_steps"] < 400
     model = PPO.load(run / "models" / progress["checkpoint"])
     assert model.num_timesteps == progress["total_steps"]
+
+
+STATEFUL = '''
+calls = 0                      # module global, as lap-record functions keep
+history = []
+
+
+class Memory:
+    previous_progress = None   # class attribute, as "previous progress" functions keep
+    resets = 0
+
+
+def reward_function(params):
+    global calls
+    calls += 1
+    if Memory.previous_progress is not None and params["progress"] < Memory.previous_progress:
+        Memory.resets += 1     # "Progress was reset": a new episode, or another car's progress
+    Memory.previous_progress = params["progress"]
+    history.append((calls, Memory.resets, params["steps"]))
+    return 1.0 + 0.001 * calls + Memory.resets + 0.01 * params["progress"]
+'''
+
+
+def _rewards(tmp_path: Path, n: int, cars: list[int], steps: int = 120) -> np.ndarray:
+    """(steps, n) rewards of ``n`` cars from the start line; car k of the batch drives car ``cars[k]``'s actions."""
+    (tmp_path / "stateful.py").write_text(STATEFUL)
+    core = start_line_core(deepracer_spec("reward=deepracer", f"reward.file={tmp_path / 'stateful.py'}"), n=n)
+    out = np.zeros((steps, n))
+    for k in range(steps):
+        steer = np.array([0.6 * np.sin(0.05 * k + car) for car in cars])
+        result = core.step(np.stack([steer, np.full(n, 0.5)], axis=1))
+        out[k] = result.reward
+        done = result.terminated | result.truncated
+        if done.any():
+            core.reset(np.flatnonzero(done))
+    return out
+
+
+def test_each_car_has_its_own_copy_of_a_stateful_reward_function(tmp_path: Path) -> None:
+    """DeepRacer's workers each load the file: module globals and class attributes belong to one car. Eight cars
+    together give, car by car, the rewards each gives alone."""
+    together = _rewards(tmp_path, 8, list(range(8)))
+    for car in range(8):
+        alone = _rewards(tmp_path, 1, [car])[:, 0]
+        np.testing.assert_array_equal(together[:, car], alone)
+    # The cars drove differently (different resets and rewards), so one shared copy could not have matched.
+    assert len({tuple(together[:, car]) for car in range(8)}) > 1

@@ -190,3 +190,36 @@ def test_import_of_a_sac_model(tmp_path: Path) -> None:
     assert any("tau = 1" in note for note in imported.notes)
     spec = load_spec([*DEEPRACER, "track=reinvent2018", "reward=deepracer_ex1", *imported.overrides])
     assert spec.algo.type == "sac" and spec.algo.params.ent_coef == 0.5
+
+
+def test_2019_model_metadata_imports_with_deepracer_s_clipping_and_defaults(tmp_path: Path) -> None:
+    """A 2019 console file: speeds up to 8 m/s, no action_space_type, training_algorithm, version or sensor."""
+    from racekit_deepracer.importer import DeepRacerImportWarning
+
+    actions = [{"steering_angle": s, "speed": v, "index": i} for i, (s, v) in enumerate(
+        [(-30, 2.67), (0, 5.33), (30, 8.0), (45, 0.05)])]  # fmt: skip
+    (tmp_path / "model_metadata.json").write_text(json.dumps({"action_space": actions}))
+    with pytest.warns(DeepRacerImportWarning) as caught:
+        imported = overrides_from_files(tmp_path / "model_metadata.json", None, 17.709)
+    said = [str(w.message) for w in caught]
+    for expected in (
+        "action_space[1].speed: 5.33 clipped to 4", "action_space[2].speed: 8 clipped to 4",
+        "action_space[3].speed: 0.05 clipped to 0.1", "action_space[3].steering_angle: 45 clipped to 30",
+        "action_space_type: missing; DeepRacer's default 'discrete'",
+        "training_algorithm: missing; DeepRacer's default 'clipped_ppo'", "version: missing; DeepRacer's default '1'",
+    ):  # fmt: skip
+        assert any(s.startswith("model_metadata.json: ") and expected in s for s in said), (expected, said)
+    assert "action.actions=[{steering_angle:-30.0,speed:2.67},{steering_angle:0.0,speed:4.0}," \
+        "{steering_angle:30.0,speed:4.0},{steering_angle:30.0,speed:0.1}]" in imported.overrides
+    assert "algo=ppo" in imported.overrides
+    spec = load_spec([*DEEPRACER, "track=reinvent2018", "reward=deepracer_centerline", *imported.overrides])
+    assert [a.speed for a in spec.action.params.actions] == [2.67, 4.0, 4.0, 0.1]
+    # A file that gives everything within DeepRacer's bounds imports without a warning.
+    (tmp_path / "m.json").write_text(json.dumps({"action_space": actions[:1], "action_space_type": "discrete",
+        "training_algorithm": "clipped_ppo", "version": "5", "sensor": ["FRONT_FACING_CAMERA"],
+        "neural_network": "DEEP_CONVOLUTIONAL_NETWORK_SHALLOW"}))  # fmt: skip
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeepRacerImportWarning)
+        overrides_from_files(tmp_path / "m.json", None, 17.709)
