@@ -109,7 +109,9 @@ def close_open_route(data: np.ndarray) -> tuple[np.ndarray, str]:
     added = np.vstack([turn_end, back, turn_start])
     loop = np.vstack([centre, added])
     normals = vertex_normals(np.vstack([line, added]))[len(line) :]
-    left_w = np.concatenate([np.full(len(turn_end), half_left[-1]), half_left[::-1], np.full(len(turn_start), r_start / 2)])
+    left_w = np.concatenate(
+        [np.full(len(turn_end), half_left[-1]), half_left[::-1], np.full(len(turn_start), r_start / 2)]
+    )
     right_w = np.concatenate(
         [np.full(len(turn_end), half_right[-1]), half_right[::-1], np.full(len(turn_start), r_start / 2)]
     )

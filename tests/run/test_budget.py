@@ -18,12 +18,26 @@ from racekit.run.runner import make_model, train
 # 4 x 64 + 44 steps: SB3's learn() alone trains 384 (PPO) or 320 steps.
 ALGOS_UNDER_TEST = {
     "ppo": ["algo=ppo", "algo.n_steps=128", "algo.batch_size=64", "algo.n_epochs=1"],
-    "sac": ["algo=sac", "algo.train_freq=64", "algo.gradient_steps=-1", "algo.learning_starts=50", "algo.batch_size=32"],
-    "td3": ["algo=td3", "algo.train_freq=64", "algo.gradient_steps=-1", "algo.learning_starts=50", "algo.batch_size=32"],
+    "sac": [
+        "algo=sac",
+        "algo.train_freq=64",
+        "algo.gradient_steps=-1",
+        "algo.learning_starts=50",
+        "algo.batch_size=32",
+        "algo.buffer_size=2000",
+    ],
+    "td3": [
+        "algo=td3",
+        "algo.train_freq=64",
+        "algo.gradient_steps=-1",
+        "algo.learning_starts=50",
+        "algo.batch_size=32",
+        "algo.buffer_size=2000",
+    ],
 }
 
 
-@pytest.mark.parametrize("n_envs", [1, 4])
+@pytest.mark.parametrize("n_envs", [1, pytest.param(4, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("algo", sorted(ALGOS_UNDER_TEST))
 def test_learn_exactly_trains_the_budget(algo: str, n_envs: int) -> None:
     spec = load_spec(["track=oval", f"n_envs={n_envs}", "seed=3", *ALGOS_UNDER_TEST[algo]])

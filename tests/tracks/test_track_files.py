@@ -220,6 +220,7 @@ def test_crossing_borders(tmp_path: Path) -> None:
     with pytest.raises(TrackError, match=r"spike\.csv: the track edges cross near \("):
         load_track_file(_write_tum(tmp_path / "spike.csv", rows))
 
+
 def test_deepracer_routes_that_deepracer_accepts_are_repaired_not_refused(tmp_path: Path) -> None:
     good = deepracer_route("reinvent_base")
     dr = _deepracer_rows()

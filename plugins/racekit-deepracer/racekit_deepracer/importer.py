@@ -88,7 +88,9 @@ def lenient_metadata(metadata: dict[str, Any], path: Path) -> tuple[dict[str, An
             if not isinstance(action, dict):
                 continue
             changes += _clip(action, "speed", *SPEED_RANGE, f"action_space[{i}].speed")
-            changes += _clip(action, "steering_angle", -STEER_LIMIT_DEG, STEER_LIMIT_DEG, f"action_space[{i}].steering_angle")
+            changes += _clip(
+                action, "steering_angle", -STEER_LIMIT_DEG, STEER_LIMIT_DEG, f"action_space[{i}].steering_angle"
+            )
     elif data["action_space_type"] == "continuous" and isinstance(space, dict):
         for name, (lo, hi) in (("speed", SPEED_RANGE), ("steering_angle", (-STEER_LIMIT_DEG, STEER_LIMIT_DEG))):
             bounds = space.get(name)

@@ -127,7 +127,7 @@ def test_a_raising_function_stops_training_with_exit_2_and_keeps_the_checkpoint(
     assert model.num_timesteps == progress["total_steps"]
 
 
-STATEFUL = '''
+STATEFUL = """
 calls = 0                      # module global, as lap-record functions keep
 history = []
 
@@ -145,7 +145,7 @@ def reward_function(params):
     Memory.previous_progress = params["progress"]
     history.append((calls, Memory.resets, params["steps"]))
     return 1.0 + 0.001 * calls + Memory.resets + 0.01 * params["progress"]
-'''
+"""
 
 
 def _rewards(tmp_path: Path, n: int, cars: list[int], steps: int = 120) -> np.ndarray:

@@ -209,8 +209,10 @@ def test_2019_model_metadata_imports_with_deepracer_s_clipping_and_defaults(tmp_
         "training_algorithm: missing; DeepRacer's default 'clipped_ppo'", "version: missing; DeepRacer's default '1'",
     ):  # fmt: skip
         assert any(s.startswith("model_metadata.json: ") and expected in s for s in said), (expected, said)
-    assert "action.actions=[{steering_angle:-30.0,speed:2.67},{steering_angle:0.0,speed:4.0}," \
+    assert (
+        "action.actions=[{steering_angle:-30.0,speed:2.67},{steering_angle:0.0,speed:4.0},"
         "{steering_angle:30.0,speed:4.0},{steering_angle:30.0,speed:0.1}]" in imported.overrides
+    )
     assert "algo=ppo" in imported.overrides
     spec = load_spec([*DEEPRACER, "track=reinvent2018", "reward=deepracer_centerline", *imported.overrides])
     assert [a.speed for a in spec.action.params.actions] == [2.67, 4.0, 4.0, 0.1]
