@@ -14,6 +14,7 @@ import math
 from typing import Any
 
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 
@@ -50,8 +51,13 @@ def learn_exactly(model: BaseAlgorithm, steps: int, **learn_kwargs: Any) -> None
             finally:  # the saved model keeps its own rollout length
                 model.n_steps, model.rollout_buffer = chunk, full_buffer
         return
-    freq = getattr(model, "train_freq", None)
-    if isinstance(freq, TrainFreq) and freq.unit == TrainFrequencyUnit.STEP and freq.frequency > 1:
+    freq = model.train_freq if isinstance(model, OffPolicyAlgorithm) else None
+    if (
+        isinstance(model, OffPolicyAlgorithm)
+        and isinstance(freq, TrainFreq)
+        and freq.unit == TrainFrequencyUnit.STEP
+        and freq.frequency > 1
+    ):
         whole, rest = divmod(per_env, freq.frequency)
         if whole:
             model.learn(total_timesteps=whole * freq.frequency * n_envs, **learn_kwargs)
