@@ -9,6 +9,7 @@ defaults:
   - termination: default
   - curriculum: quick
   - algo: sac
+  - demo: none
   - _self_
   # after _self_: an experiment preset's values (name, env.action_hz, ...) override this file's defaults
   - experiment: null

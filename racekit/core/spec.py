@@ -192,6 +192,24 @@ class ThreadSettings(Section):
     numba: int | None = Field(None, ge=1, le=1024)
 
 
+class DemoSettings(Section):
+    """Demonstrations beside the agent's own data (``demo=baseline``): off-policy learners draw ``share`` of every
+    minibatch from them (RLPD's symmetric sampling). Runs with demonstrations are not pure RL: their summaries
+    say ``demonstrations``, and the learning benchmark labels them.
+
+    Args:
+        source: ``none``, or ``baseline`` (the LQR tracker on the limit's replay plan, in the training spec's env).
+        laps: laps from rest at the start line.
+        flying_laps: flying laps from the plan's own state at the start line.
+        share: the share of each minibatch drawn from the demonstrations.
+    """
+
+    source: Literal["none", "baseline"] = "none"
+    laps: int = Field(2, ge=0, le=100)
+    flying_laps: int = Field(2, ge=0, le=100)
+    share: float = Field(0.5, ge=0.0, le=1.0)
+
+
 class Component(BaseModel):
     """A validated component section: its registry type name and validated parameters."""
 
@@ -223,6 +241,7 @@ class ExperimentSpec(Section):
     checkpoint: CheckpointSettings = CheckpointSettings()
     log: LogSettings = LogSettings()
     threads: ThreadSettings = ThreadSettings()
+    demo: DemoSettings = DemoSettings()
     backend: Component
     track: Component
     vehicle: Any
@@ -247,6 +266,7 @@ _STRUCTURAL = {
     "checkpoint",
     "log",
     "threads",
+    "demo",
 }
 
 

@@ -200,6 +200,19 @@ class RaceCore:
         self._last_obs = obs
         return obs
 
+    def observe(self) -> np.ndarray:
+        """The whole batch's observations as the cars stand now (after a caller placed them on the backend by hand
+        and re-measured ``snap``, as the lap-time wing's replay does); also the next step's previous observation."""
+        assert self.snap is not None, "call reset() first"
+        rows = np.arange(self.n)
+        if self.fused is not None:
+            obs = np.empty((self.n, self._obs_dim), dtype=np.float32)
+            self.fused.observe(rows, self.snap, self.backend.state, obs)
+        else:
+            obs = self._observe(self._subset_context(rows))
+        self._last_obs = obs
+        return obs
+
     def _subset_context(self, idx: np.ndarray) -> StepContext:
         """A context of cars ``idx`` only, at rest (for observing fresh episodes)."""
         assert self.snap is not None

@@ -22,12 +22,14 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecMonitor
 
 from racekit.components.algos import ALGOS, AlgoEntry
-from racekit.core.errors import CheckpointError
+from racekit.core.errors import CheckpointError, ConfigError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs.core import track_name
 from racekit.envs.vec_env import RaceVecEnv
 from racekit.run.budget import learn_exactly
 from racekit.run.checkpoints import Progress, atomic_write, remove_stale
+from racekit.run.demo_buffer import DemoReplayBuffer
+from racekit.run.demo_hook import Demonstrations, demonstrations_for
 from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
 from racekit.run.plan_hook import start_plan_for
@@ -166,7 +168,9 @@ class BestLap(BaseCallback):
         return True
 
 
-def make_model(spec: ExperimentSpec, entry: AlgoEntry, env: Any, total_steps: int) -> BaseAlgorithm:
+def make_model(
+    spec: ExperimentSpec, entry: AlgoEntry, env: Any, total_steps: int, demos: Demonstrations | None = None
+) -> BaseAlgorithm:
     """A new model of the spec's algorithm on ``env``.
 
     Args:
@@ -174,9 +178,15 @@ def make_model(spec: ExperimentSpec, entry: AlgoEntry, env: Any, total_steps: in
         entry: the algorithm's registry entry, built from ``spec.algo.params``.
         env: the (vectorised) env to learn on.
         total_steps: the run's total env steps (for schedules over the whole run).
+        demos: demonstrations to mix into every minibatch (``spec.demo.share`` of it); off-policy learners only.
     """
     n_actions = int(np.prod(env.action_space.shape or (1,)))
     kwargs = entry.kwargs(spec.algo.params, n_actions, total_steps)
+    if demos is not None:
+        if not entry.off_policy:
+            raise ConfigError(f"demo={spec.demo.source}: demonstrations need an off-policy algorithm (sac, td3)")
+        kwargs["replay_buffer_class"] = DemoReplayBuffer
+        kwargs["replay_buffer_kwargs"] = {"demonstrations": demos, "share": spec.demo.share}
     return entry.cls(spec.algo.params.policy, env, seed=spec.seed, device=spec.device, **kwargs)
 
 
@@ -251,6 +261,16 @@ def train(
         progress.save(run.progress)
         remove_stale(run, {path.name, replay.name if replay else ""})
 
+    demos = None
+    if spec.demo.source != "none":
+        demos = demonstrations_for(spec, track)
+        best = f", best lap {min(demos.laps):.2f} s" if demos.laps else ""
+        print(
+            f"racekit: demonstrations ({spec.demo.source}): {len(demos)} transitions, {len(demos.laps)} laps{best}; "
+            f"{spec.demo.share:.0%} of every minibatch (not pure RL)",
+            flush=True,
+        )
+
     # -- train, stage by stage ---------------------------------------------------------------------------------
     stage_begin = 0
     started = time.time()
@@ -270,7 +290,7 @@ def train(
                 if entry.off_policy and run.stage_replay(i - 1).exists():
                     model.load_replay_buffer(run.stage_replay(i - 1))  # type: ignore[attr-defined]
             else:
-                model = make_model(spec, entry, env, total_steps)
+                model = make_model(spec, entry, env, total_steps, demos)
         stage_begin = model.num_timesteps - done_in_stage
         remaining = steps - done_in_stage
         name = track_name(spec)
@@ -333,6 +353,11 @@ def train(
     if progress.best is not None and run.best.exists():
         chosen, model_eval = "best", load_model(entry, run.best, None, spec.device)
     extras: SummaryExtras = {"model": chosen}
+    if demos is not None:
+        extras["demonstrations"] = {
+            "source": spec.demo.source, "transitions": len(demos), "share": spec.demo.share,
+            "laps_s": [round(lap, 3) for lap in demos.laps],
+        }  # fmt: skip
     if progress.best is not None:
         extras["selection"] = progress.best
     extras["train"] = {"steps": int(model.num_timesteps), "wall_time_s": round(train_seconds, 1), "stages": len(stages)}

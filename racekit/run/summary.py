@@ -122,6 +122,8 @@ class SummaryExtras(TypedDict, total=False):
         t_replay_flying_s: the baseline's flying replay lap, s (null: not completed); simple2d with a plan only.
         t_replay_flying_ratio: that over the flying ``t_ref``.
         t_replay_ratio: the baseline's best lap from rest over ``t_ref`` from rest, where it completed one.
+        demonstrations: a run trained with demonstrations (``demo=``), so not pure RL: ``{"source",
+            "transitions", "share", "laps_s"}``.
     """
 
     model: str
@@ -132,6 +134,7 @@ class SummaryExtras(TypedDict, total=False):
     t_replay_flying_s: float | None
     t_replay_flying_ratio: float | None
     t_replay_ratio: float
+    demonstrations: dict[str, Any]
 
 
 class EvalSummary(TypedDict):
@@ -161,6 +164,7 @@ class EvalSummary(TypedDict):
     t_replay_flying_s: NotRequired[float | None]
     t_replay_flying_ratio: NotRequired[float | None]
     t_replay_ratio: NotRequired[float]
+    demonstrations: NotRequired[dict[str, Any]]
 
 
 def with_extras(summary: EvalSummary, extras: SummaryExtras | None) -> EvalSummary:

@@ -190,7 +190,8 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
             final_text = f"{final_ratio:.3f}" if final_ratio else f"off at {completion:.0%}"
             best_text = f"{best:.3f}" if np.isfinite(best) else "none"
             lap_text = f"{lap:.2f}" if lap else "not completed"
-            lines.append(f"| {preset} | {r.seed} | {steps} | {lap_text} | {t_ref or ''} | {final_text} | {best_text} |")
+            name = f"{preset} (demonstrations)" if r.final.get("demonstrations") else preset
+            lines.append(f"| {name} | {r.seed} | {steps} | {lap_text} | {t_ref or ''} | {final_text} | {best_text} |")
         lines.append(
             f"| **{preset}** | median | | | | **{_fmt(float(np.median(finals)))}** | "
             f"**{_fmt(float(np.median(bests)))}** |"
@@ -208,7 +209,8 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
             )
             xs = np.linspace(0.0, top, 200)
             median, low, high = _median_range([best_so_far(r, xs, by) for r in runs])
-            (line,) = ax.plot(xs, median, label=f"{preset} (median of {len(runs)})")
+            demos = " with demonstrations" if any(r.final.get("demonstrations") for r in runs) else ""
+            (line,) = ax.plot(xs, median, label=f"{preset}{demos} (median of {len(runs)})")
             ax.fill_between(xs, low, high, color=line.get_color(), alpha=0.2)
         ax.axhline(1.0, color="k", lw=1, ls="--", label="T_ref (the limit)")
         if baseline:

@@ -1,0 +1,5 @@
+# Pure RL: the agent learns from its own data only.
+source: none
+laps: 0
+flying_laps: 0
+share: 0.0

@@ -1,0 +1,76 @@
+"""Demonstrations for ``demo=baseline``: the classical baseline's laps, driven in the training spec's own env.
+
+The baseline is the LQR tracker on the limit's replay plan (:mod:`racekit.laptime.drivers.replay`), which laps at
+about 1.01 of ``T_ref`` at the agents' 5 Hz as well as at 50 Hz. It drives ``demo.laps`` laps from rest (the
+evaluation's start: the launch, then the standing plan) and ``demo.flying_laps`` flying laps from the plan's own
+state at the start line, in an env built from the training spec, so every transition has the agent's observation,
+action space, action rate and reward.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from racekit.core.errors import ConfigError
+from racekit.core.spec import ExperimentSpec
+from racekit.envs import RaceEnv
+from racekit.laptime.drivers.lqr import LqrTracker
+from racekit.laptime.drivers.replay import place_on_plan, replay_plan, standing_driver
+from racekit.laptime.limit import solve_limit
+from racekit.run.demo_hook import Demonstrations, register_demos
+from racekit.run.evaluation import Policy, lap_env
+from racekit.tracks import Track
+
+
+def _drive(env: RaceEnv, driver: Policy, obs: np.ndarray, rows: list[tuple[Any, ...]]) -> float | None:
+    """One episode from ``obs``, each transition appended to ``rows``; the lap time, None where not completed."""
+    while True:
+        action = np.asarray(driver(obs), dtype=np.float32)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        rows.append((obs, action, np.float64(reward), next_obs, np.bool_(terminated)))
+        obs = next_obs
+        if terminated or truncated:
+            lap = info.get("lap_time")
+            return float(lap) if lap is not None and np.isfinite(lap) else None
+
+
+def baseline_demonstrations(spec: ExperimentSpec, track: Track) -> Demonstrations:
+    """``spec.demo``'s laps of the baseline on ``track`` (the replay plan is solved once and cached)."""
+    if spec.action.type != "throttle_steer":
+        raise ConfigError(
+            f"demo=baseline: the baseline commands a steering angle, so the agent's action space must be "
+            f"action=direct (got action={spec.action.type})"
+        )
+    if spec.backend.type != "simple2d":
+        raise ConfigError(f"demo=baseline: the replay plan is simple2d's model (got backend={spec.backend.type})")
+    entry = solve_limit(track, spec.vehicle, check_mesh=False)
+    plan, stats = replay_plan(track, spec.vehicle, entry)
+    if plan is None:
+        raise ConfigError(f"demo=baseline: no replay plan for {spec.vehicle.name} on {track.name} ({stats})")
+    rows: list[tuple[Any, ...]] = []
+    laps: list[float] = []
+    env = lap_env(spec, track=track)
+    for _ in range(spec.demo.laps):
+        driver = standing_driver(env, entry, plan)  # resets the env at the start line, at rest
+        obs, _ = env.reset(seed=spec.seed)
+        driver.reset()
+        lap = _drive(env, driver, obs, rows)
+        laps += [lap] if lap is not None else []
+    for _ in range(spec.demo.flying_laps):
+        tracker = LqrTracker(env, plan)
+        env.reset(seed=spec.seed)
+        place_on_plan(env, plan)
+        tracker.reset()
+        obs = env.core.observe()[0]  # the placed car's observation
+        lap = _drive(env, tracker, obs, rows)
+        laps += [lap] if lap is not None else []
+    obs_, actions, rewards, next_obs, dones = (np.stack(column) for column in zip(*rows, strict=True))
+    return Demonstrations(
+        observations=obs_.astype(np.float32), actions=actions.astype(np.float32), rewards=rewards.astype(np.float64),
+        next_observations=next_obs.astype(np.float32), dones=dones.astype(bool), laps=tuple(laps),
+    )  # fmt: skip
+
+
+register_demos(baseline_demonstrations)

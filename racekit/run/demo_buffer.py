@@ -1,0 +1,66 @@
+"""A replay buffer that mixes demonstrations into every batch (RLPD's symmetric sampling, Ball et al., ICML 2023).
+
+A share of each minibatch is drawn from a fixed buffer of demonstrations, the rest from the agent's own replay
+buffer, so the critic sees how a lap near the limit is driven from the first gradient step on while the agent's
+own data grows around it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
+from stable_baselines3.common.vec_env import VecNormalize
+
+from racekit.run.demo_hook import Demonstrations
+
+
+class DemoReplayBuffer(ReplayBuffer):
+    """SB3's replay buffer with ``share`` of every sampled batch taken from ``demonstrations``.
+
+    Args:
+        buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage,
+            handle_timeout_termination: as :class:`stable_baselines3.common.buffers.ReplayBuffer`.
+        demonstrations: the fixed transitions.
+        share: the share of each batch drawn from them (RLPD: 0.5).
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: torch.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        demonstrations: Demonstrations | None = None,
+        share: float = 0.5,
+    ) -> None:
+        super().__init__(
+            buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage,
+            handle_timeout_termination,
+        )  # fmt: skip
+        self.demonstrations = demonstrations
+        self.share = share
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:
+        demo = self.demonstrations
+        n_demo = round(batch_size * self.share) if demo is not None and len(demo) else 0
+        online = super().sample(batch_size - n_demo, env)
+        if demo is None or n_demo == 0:
+            return online
+        idx = np.random.randint(0, len(demo), size=n_demo)  # SB3's own sampling draws from numpy's global stream
+        theirs: dict[str, np.ndarray] = {
+            "observations": np.asarray(self._normalize_obs(demo.observations[idx], env)),
+            "actions": demo.actions[idx],
+            "next_observations": np.asarray(self._normalize_obs(demo.next_observations[idx], env)),
+            "dones": demo.dones[idx].reshape(-1, 1).astype(np.float32),
+            "rewards": self._normalize_reward(demo.rewards[idx].reshape(-1, 1).astype(np.float32), env),
+        }
+        mixed = {key: torch.cat([getattr(online, key), self.to_torch(value)]) for key, value in theirs.items()}
+        if online.discounts is not None:
+            raise ValueError("demonstrations are one-step transitions: n-step replay is not supported with them")
+        return ReplayBufferSamples(**mixed)
