@@ -13,7 +13,7 @@ defaults:
   - override /reward: racing
   - override /termination: racing
   - override /curriculum: racing
-  - override /algo: sac
+  - override /algo: sac_racing
 
 name: racing
 n_envs: 8
@@ -21,6 +21,3 @@ env:
   action_hz: 5.0
 eval:
   select_every_steps: 5000
-algo:
-  gradient_steps: 2
-  policy_kwargs: {net_arch: [128, 128], activation: relu}
