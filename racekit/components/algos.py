@@ -3,22 +3,27 @@
 The parameter models mirror SB3's constructor arguments and defaults (SB3 2.x), so ``algo.batch_size=512`` means
 exactly what SB3's documentation says. ``policy_kwargs`` accepts ``net_arch`` and ``activation`` (a name, not an
 import path) so a shared config cannot make racekit import arbitrary code.
+
+Validating a config and ``racekit list`` read only the parameter models, so this module imports neither torch nor
+SB3: each is imported when a model is built (:meth:`AlgoEntry.kwargs`, the factories), which keeps
+``gymnasium.make("racekit/Race-v0")`` free of both (``tests/core/test_light_import.py``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import torch
+import numpy as np
 from pydantic import Field
-from stable_baselines3 import PPO, SAC, TD3
-from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.noise import NormalActionNoise
 
 from racekit.core.registry import Params, Registry
 
-ACTIVATIONS = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh, "elu": torch.nn.ELU, "leaky_relu": torch.nn.LeakyReLU}
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+#: activation name -> attribute of ``torch.nn`` (looked up when a policy is built, so validation needs no torch)
+ACTIVATIONS = {"relu": "ReLU", "tanh": "Tanh", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 
 
 class PolicyKwargs(Params):
@@ -37,7 +42,9 @@ class PolicyKwargs(Params):
         if self.net_arch is not None:
             kwargs["net_arch"] = list(self.net_arch)
         if self.activation is not None:
-            kwargs["activation_fn"] = ACTIVATIONS[self.activation]
+            import torch  # on call: building a policy is the first thing that needs torch
+
+            kwargs["activation_fn"] = getattr(torch.nn, ACTIVATIONS[self.activation])
         return kwargs
 
 
@@ -159,8 +166,10 @@ class AlgoEntry:
         if isinstance(params, OffPolicyParams):
             kw["buffer_size"] = max(1, min(params.buffer_size, total_steps))
         if isinstance(params, TD3Params) and params.action_noise_std > 0:
+            from stable_baselines3.common.noise import NormalActionNoise  # on call: SB3 loads with the model
+
             kw["action_noise"] = NormalActionNoise(
-                mean=torch.zeros(n_actions).numpy(), sigma=params.action_noise_std * torch.ones(n_actions).numpy()
+                mean=np.zeros(n_actions), sigma=params.action_noise_std * np.ones(n_actions)
             )
         return kw
 
@@ -171,16 +180,22 @@ ALGOS: Registry[AlgoEntry] = Registry("algorithm")
 @ALGOS.register("sac", SACParams)
 def sac(params: SACParams) -> AlgoEntry:
     """Soft Actor-Critic (stable-baselines3), the thesis's algorithm; off-policy, replay buffer checkpointed."""
+    from stable_baselines3 import SAC  # on call: only building a model loads SB3 and torch
+
     return AlgoEntry(SAC, off_policy=True)
 
 
 @ALGOS.register("td3", TD3Params)
 def td3(params: TD3Params) -> AlgoEntry:
     """TD3 (stable-baselines3); off-policy, replay buffer checkpointed."""
+    from stable_baselines3 import TD3  # on call: only building a model loads SB3 and torch
+
     return AlgoEntry(TD3, off_policy=True)
 
 
 @ALGOS.register("ppo", PPOParams)
 def ppo(params: PPOParams) -> AlgoEntry:
     """PPO (stable-baselines3); on-policy, best with many envs (n_envs=64)."""
+    from stable_baselines3 import PPO  # on call: only building a model loads SB3 and torch
+
     return AlgoEntry(PPO, off_policy=False)
