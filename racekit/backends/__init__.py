@@ -5,6 +5,7 @@ from __future__ import annotations
 from racekit.backends.base import Backend, CarState, Controls
 from racekit.backends.pybullet import PybulletParams
 from racekit.backends.simple2d import Simple2DBackend, Simple2DParams
+from racekit.core.extras import require
 from racekit.core.registry import Registry
 from racekit.tracks import Track
 from racekit.vehicles.params import VehicleParams
@@ -22,6 +23,7 @@ def simple2d(params: Simple2DParams, track: Track, vehicle: VehicleParams, n: in
 def pybullet(params: PybulletParams, track: Track, vehicle: VehicleParams, n: int) -> Backend:
     """pybullet 3D rigid-body physics (DIRECT mode): URDF cars, Coulomb tyre contacts, optional walls, elevation."""
     # pybullet's module (and its C extension) loads only when a pybullet car is built: simple2d runs never pay.
+    require("pybullet", "pybullet", "backend=pybullet")  # missing: exit 2 naming the extra, not a traceback
     from racekit.backends.pybullet.backend import PybulletBackend
 
     return PybulletBackend(params, track, vehicle, n)

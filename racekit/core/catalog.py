@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
+from typing import Any
 
-from racekit.core.config import project_conf
+from racekit.core.config import config_dirs, project_conf
 from racekit.core.errors import ConfigError
+from racekit.core.extras import check_launcher
 from racekit.core.families import GROUPS, registries
 from racekit.core.plugins import load_plugins
 
@@ -37,6 +40,7 @@ def config_roots() -> list[tuple[str, Path]]:
     own = project_conf()
     roots += [("project", own)] if own is not None else []
     roots += [(p.name, p.conf_dir) for p in load_plugins() if p.conf_dir is not None]
+    roots += [("--config-dir", folder) for folder in config_dirs()]
     return roots
 
 
@@ -81,3 +85,49 @@ def render(group: str | None = None) -> str:
                 lines.append(f"    {e.name:<{w}}  [{e.source}]  {e.doc}")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _chosen(override: Any) -> list[str]:
+    """The option names a parsed group override selects: one, a list (``[a,b]``), or each of a sweep ``a,b``."""
+    from hydra.core.override_parser.types import ValueType
+
+    if override.is_sweep_override():
+        if override.value_type in (ValueType.CHOICE_SWEEP, ValueType.SIMPLE_CHOICE_SWEEP):
+            return [str(v) for v in override.sweep_string_iterator()]
+        return []  # glob(), range(), interval(): Hydra expands and judges them
+    value = override.value()
+    if isinstance(value, list):
+        return [str(v) for v in value]
+    return [] if value is None else [str(value)]
+
+
+def check_choices(overrides: Sequence[str]) -> None:
+    """Every ``GROUP=NAME`` override names an option of its group, and ``hydra/launcher=NAME`` an installed one.
+
+    Hydra's own answer to an unknown option is its whole search path; this is racekit's one line naming the group and
+    its options (raised before Hydra composes, as a :class:`ConfigError`: exit 2).
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(list(overrides))
+    except HydraException:
+        return  # a malformed override: Hydra's parser names it when it composes
+    for override in parsed:
+        group = override.key_or_group
+        if override.is_delete():
+            continue
+        if group == "hydra/launcher":
+            for name in _chosen(override):
+                check_launcher(name)
+            continue
+        if group not in GROUPS:
+            continue
+        names = list(dict.fromkeys(o.name for o in options(group)))
+        for name in _chosen(override):
+            if name not in names and "/" not in name:
+                raise ConfigError(
+                    f"{override.input_line}: unknown {group} option '{name}'. Options: {', '.join(names)} "
+                    f"(racekit list {group})"
+                )

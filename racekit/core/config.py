@@ -1,21 +1,23 @@
 """Composing configs: Hydra for the groups and overrides, then :func:`racekit.core.spec.validate_config`.
 
 The config groups ship inside the package (``racekit/conf``), so they work from an installed wheel; a ``conf/``
-folder in the directory racekit runs from (a project's own experiments and options) and every plugin's ``conf/``
-are added to Hydra's search path.
+folder in the directory racekit runs from (a project's own experiments and options), every plugin's ``conf/`` and
+any ``--config-dir`` are added to Hydra's search path by racekit's Hydra SearchPathPlugin
+(``hydra_plugins/racekit_searchpath``), Hydra's own mechanism for it, so nothing is added to the command line and
+every Hydra flag works where Hydra users put it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from racekit.core.errors import ConfigError
-from racekit.core.plugins import search_path
+from racekit.core.plugins import load_plugins
 from racekit.core.spec import ExperimentSpec, validate_config
 
 CONFIG_MODULE = "racekit.conf"
@@ -31,15 +33,108 @@ def project_conf() -> Path | None:
     return folder.resolve() if folder.is_dir() else None
 
 
-def searchpath_override(extra: Sequence[str] = ()) -> list[str]:
-    """The ``hydra.searchpath=[...]`` override (empty list if there is nothing to add).
+# Folders given with --config-dir on racekit's command line, for every command (train's included: racekit's plugin
+# adds them where Hydra's own --config-dir would, after the other folders).
+_config_dirs: list[Path] = []
 
-    It adds the project's ``./conf`` first, then every plugin's config folder. Hydra looks in racekit's own groups
-    before these, so they add options and presets; an option a project names like a shipped one is not used.
+
+def add_config_dir(folder: str) -> Path:
+    """``--config-dir FOLDER``: one more config folder, searched after the project's and the plugins'."""
+    path = Path(folder).expanduser().resolve()
+    if not path.is_dir():
+        raise ConfigError(f"--config-dir {folder}: not a folder")
+    if path not in _config_dirs:
+        _config_dirs.append(path)
+    return path
+
+
+def config_dirs() -> list[Path]:
+    """The ``--config-dir`` folders given so far."""
+    return list(_config_dirs)
+
+
+def clear_config_dirs() -> None:
+    """Forget the ``--config-dir`` folders (each command line starts without any)."""
+    _config_dirs.clear()
+
+
+def search_entries() -> list[tuple[str, str]]:
+    """(provider, ``file://`` path) of every folder racekit adds to Hydra's search path, in the order searched.
+
+    The project's ``./conf`` first, then every plugin's config folder, then ``--config-dir`` folders. Hydra looks in
+    racekit's own groups before these, so they add options and presets; an option a project names like a shipped
+    one is not used.
     """
     own = project_conf()
-    paths = [*([f"file://{own}"] if own is not None else []), *search_path(), *extra]
-    return [f"hydra.searchpath=[{','.join(paths)}]"] if paths else []
+    entries = [("racekit project ./conf", f"file://{own}")] if own is not None else []
+    entries += [(f"racekit plugin {p.name}", f"file://{p.conf_dir.resolve()}") for p in load_plugins() if p.conf_dir]
+    entries += [("racekit --config-dir", f"file://{path}") for path in _config_dirs]
+    return entries
+
+
+def register_search_path() -> None:
+    """Register racekit's SearchPathPlugin with Hydra (idempotent); Hydra calls it whenever it builds a search path."""
+    from hydra.core.plugins import Plugins
+
+    try:
+        from hydra_plugins.racekit_searchpath import RacekitSearchPathPlugin
+    except ImportError:
+        raise ConfigError(
+            "racekit's Hydra plugin (hydra_plugins.racekit_searchpath) is not importable: reinstall racekit "
+            "(in a clone: pip install -e .)"
+        ) from None
+    Plugins.instance().register(RacekitSearchPathPlugin)
+
+
+class HydraArgs(NamedTuple):
+    """A command line split into Hydra's flags (``--cfg job``, ``-m``, ...) and the overrides, in their order."""
+
+    flags: list[str]
+    overrides: list[str]
+
+
+def split_hydra_args(args: Sequence[str]) -> HydraArgs:
+    """Take Hydra's own flags out of ``args``, wherever they stand, with their values.
+
+    Hydra's parser takes its flags only before the overrides, or after them with nothing following; Hydra users
+    write them anywhere. The flags and their arities are read from Hydra's parser itself, so a flag Hydra adds is
+    known here too. Anything else (``key=value``, an unknown ``--flag``) is left for Hydra to judge.
+    """
+    from hydra._internal.utils import get_args_parser  # Hydra's parser: the flags racekit passes on unchanged
+
+    actions = {s: a for a in get_args_parser()._actions for s in a.option_strings}
+    flags: list[str] = []
+    overrides: list[str] = []
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        name, equals, _ = arg.partition("=")
+        action = actions.get(name) if arg.startswith("-") else None
+        i += 1
+        if action is None:
+            overrides.append(arg)
+            continue
+        flags.append(arg)
+        if equals or action.nargs == 0:
+            continue
+        if action.nargs == "?":  # --info [WHAT]: the next word only if it is one of the choices
+            if i < len(args) and action.choices is not None and args[i] in action.choices:
+                flags.append(args[i])
+                i += 1
+            continue
+        if i < len(args):
+            flags.append(args[i])
+            i += 1
+    return HydraArgs(flags, overrides)
+
+
+def missing_option_message(exc: Exception) -> str:
+    """Hydra's "Could not find 'track/nosuch'" (which goes on to dump the search path) as one racekit line."""
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else "a config option is missing"
+    options = getattr(exc, "options", None)
+    if options:
+        return f"{first}. Options: {', '.join(options)}"
+    return first
 
 
 def to_container(cfg: DictConfig) -> dict[str, Any]:
@@ -60,12 +155,18 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
-    from hydra.errors import HydraException
+    from hydra.errors import HydraException, MissingConfigException
 
+    from racekit.core.catalog import check_choices  # the catalog reads this module's folders: imported on call
+
+    check_choices(overrides)
+    register_search_path()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-            return hydra_compose(config_name=PRIMARY, overrides=[*searchpath_override(), *overrides])
+            return hydra_compose(config_name=PRIMARY, overrides=list(overrides))
+    except MissingConfigException as exc:
+        raise ConfigError(missing_option_message(exc)) from None
     except (HydraException, OmegaConfBaseException) as exc:
         raise ConfigError(f"cannot compose the config: {exc}") from None
     finally:

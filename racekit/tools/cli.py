@@ -1,8 +1,11 @@
 """The ``racekit`` command: ``train``, ``evaluate``, ``list``.
 
 ``racekit train`` hands its arguments to Hydra, so every Hydra feature works: overrides, ``-m`` multirun,
-launchers (``hydra/launcher=joblib``), ``hydra.run.dir=...``. User mistakes end with exit code 2 and a message
-naming the key or file; a run interrupted by Ctrl-C saves a checkpoint and exits 130.
+launchers (``hydra/launcher=joblib``), ``hydra.run.dir=...``, and Hydra's flags (``--cfg job``, ``--info``,
+``--help``, ``--config-dir``, ...) before or after the overrides. The commands that compose a config without a Hydra
+job (``evaluate``, ``optimal``, ``tune``) take the same flags: ``--cfg``/``--info``/``--help`` show, through Hydra
+itself, the config the command would use, and ``--config-dir`` adds a config folder. User mistakes end with exit
+code 2 and a message naming the key or file; a run interrupted by Ctrl-C saves a checkpoint and exits 130.
 """
 
 from __future__ import annotations
@@ -18,8 +21,15 @@ from omegaconf import DictConfig, OmegaConf
 
 # The core layer is what every command loads anyway (main() loads the plugins, `racekit list` the catalog);
 # each command imports its own heavier modules (torch, SB3, matplotlib, CasADi) when it runs.
-from racekit.core.catalog import render
-from racekit.core.config import load_spec, searchpath_override, to_container
+from racekit.core.catalog import check_choices, render
+from racekit.core.config import (
+    add_config_dir,
+    clear_config_dirs,
+    load_spec,
+    register_search_path,
+    split_hydra_args,
+    to_container,
+)
 from racekit.core.errors import CheckpointError, ConfigError, RacekitError
 from racekit.core.plugins import load_plugins
 from racekit.core.spec import validate_config
@@ -110,13 +120,46 @@ def _resume_overrides(overrides: list[str]) -> list[str]:
     return [*keep, *extra, f"resume={run_dir}", f"hydra.run.dir={run_dir}"]
 
 
-def train_command(args: list[str]) -> int:
+# Hydra's flags that only show something (the config, the defaults, the help) and run nothing.
+_SHOW_FLAGS = ("cfg", "info", "help", "hydra_help", "version", "shell_completion")
+
+
+def _hydra_flags(args: list[str]) -> tuple[list[str], list[str]]:
+    """Split ``args`` into Hydra's flags and the overrides; ``--config-dir DIR`` is taken here, for every command.
+
+    racekit's SearchPathPlugin adds the folder (where Hydra's own ``--config-dir`` would put it), so ``train`` and
+    the commands that compose without a Hydra job find the same options, and ``racekit list``'s catalog knows them.
+    """
+    flags, overrides = split_hydra_args(args)
+    kept: list[str] = []
+    i = 0
+    while i < len(flags):
+        name, equals, value = flags[i].partition("=")
+        if name in ("--config-dir", "-cd"):
+            if not equals:
+                i += 1
+                if i >= len(flags):
+                    raise ConfigError(f"{name}: give the folder: {name} DIR")
+                value = flags[i]
+            add_config_dir(value)
+        else:
+            kept.append(flags[i])
+        i += 1
+    return kept, overrides
+
+
+def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -> int:
+    """Run the ``train`` Hydra app with ``flags`` and ``overrides``; Hydra's exit 1 before the job is exit 2."""
     global _task_started
     _task_started = False
-
-    overrides = _resume_overrides(args)
-    # Appended, not prepended: Hydra's parser takes no flag (-m, --cfg job) after a positional override.
-    sys.argv = ["racekit train", *overrides, *searchpath_override()]
+    check_choices(overrides)
+    register_search_path()
+    if "--hydra-help" in flags:
+        # Hydra composes its own help without the primary config, where a group override has nothing to override
+        # (plain Hydra apps fail so too): Hydra's help depends on the hydra.* overrides only.
+        overrides = [o for o in overrides if o.lstrip("+~").startswith(("hydra.", "hydra/"))]
+    # Flags first: Hydra's parser takes its flags before the overrides (racekit has already taken them from anywhere).
+    sys.argv = [f"racekit {command}", *flags, *overrides]
     try:
         _train_task()
     except SystemExit as exc:
@@ -130,12 +173,61 @@ def train_command(args: list[str]) -> int:
     return 0
 
 
-def _load_run(run: RunDir, extra: list[str]) -> tuple[Any, list[str]]:
-    """The run's spec, composed from its own overrides and then ``extra``; and its own overrides."""
+def train_command(args: list[str]) -> int:
+    flags, overrides = _hydra_flags(args)
+    return _run_hydra(flags, _resume_overrides(overrides))
+
+
+def _compose_flags(command: str, args: list[str]) -> tuple[list[str], list[str]]:
+    """Hydra's flags for a command that composes a config without a Hydra job: (the flags that show, the rest).
+
+    ``--cfg``, ``--info``, ``--help`` (and ``--resolve``, ``-p`` with them) are shown by Hydra itself, for the config
+    the command would compose; ``-m`` and the flags that pick another primary config have no meaning here.
+    """
+    from hydra._internal.utils import get_args_parser  # Hydra's parser, to read the flags as Hydra does
+
+    flags, rest = _hydra_flags(args)
+    if not flags:
+        return [], rest
+    parsed = get_args_parser().parse_args(flags)
+    if parsed.multirun:
+        raise ConfigError(
+            f"racekit {command}: -m/--multirun sweeps racekit train"
+            + (
+                " (evaluate sweeps vehicle=A,B, track= and backend= lists by itself)"
+                if command == "evaluate"
+                else "; run one racekit " + command + " per member"
+            )
+        )
+    for dest, flag in (("config_name", "--config-name"), ("config_path", "--config-path"),
+                       ("experimental_rerun", "--experimental-rerun")):  # fmt: skip
+        if getattr(parsed, dest):
+            raise ConfigError(f"racekit {command}: {flag} is for racekit train (this command composes train.yaml)")
+    if not any(getattr(parsed, dest) for dest in _SHOW_FLAGS):
+        return [], rest  # --resolve or -p without --cfg: as in Hydra, they change nothing
+    return flags, rest
+
+
+def _show(command: str, flags: list[str], override_sets: list[list[str]]) -> int:
+    """What Hydra shows for ``flags`` (``--cfg job``, ``--info defaults``, ``--help``), per set of overrides."""
+    for overrides in override_sets:
+        code = _run_hydra(flags, overrides, command)
+        if code != 0:
+            return code
+    return 0
+
+
+def _saved_overrides(run: RunDir) -> list[str]:
+    """The overrides a run was trained with (its ``.hydra/overrides.yaml``), less ``resume=`` and ``hydra.*``."""
     if not run.is_run():
         raise CheckpointError(f"{run.root}: not a racekit run directory (no .hydra/overrides.yaml)")
     saved = [str(o) for o in OmegaConf.load(run.overrides)]  # type: ignore[union-attr]
-    saved = [o for o in saved if not o.startswith(("resume=", "hydra."))]
+    return [o for o in saved if not o.startswith(("resume=", "hydra."))]
+
+
+def _load_run(run: RunDir, extra: list[str]) -> tuple[Any, list[str]]:
+    """The run's spec, composed from its own overrides and then ``extra``; and its own overrides."""
+    saved = _saved_overrides(run)
     return load_spec([*saved, *extra]), saved
 
 
@@ -197,11 +289,15 @@ def evaluate_command(args: list[str]) -> int:
 
     if any(a == "controller=baseline" for a in args):
         return baseline_command([a for a in args if a != "controller=baseline"])
+    show, args = _compose_flags("evaluate", args)
     if not args or "=" in args[0]:
         raise ConfigError("racekit evaluate: give the run directory first: racekit evaluate RUN_DIR [OVERRIDES]")
     run_dir = Path(args[0])
     run = RunDir(run_dir)
     override_sets, options = _evaluation_plan(args[1:])
+    if show:
+        episodes_override = [f"eval.episodes={options['episodes']}"] if "episodes" in options else []
+        return _show("evaluate", show, [[*_saved_overrides(run), *o, *episodes_override] for o in override_sets])
     # The model training evaluated: the lap-selected one where there is one. model=stages: each stage's model
     # in turn (the thesis's table 5 and figures 5.9-5.24).
     requested = options.get("model")
@@ -264,7 +360,10 @@ def tune_command(args: list[str]) -> int:
     # Imported on call: Optuna and training.
     from racekit.tools.tune import main as tune_main
 
-    return tune_main(args)
+    show, rest = _compose_flags("tune", args)
+    if show:  # the config every trial shares (the tune.* arguments are the study's, not the config's)
+        return _show("tune", show, [[a for a in rest if not a.startswith("tune.")]])
+    return tune_main(rest)
 
 
 def _split_options(args: list[str], keys: tuple[str, ...]) -> tuple[dict[str, str], list[str]]:
@@ -294,7 +393,10 @@ def optimal_command(args: list[str]) -> int:
     from racekit.laptime.limit import estimated_envelope, solve_limit
     from racekit.laptime.outputs import format_entry, write_outputs
 
+    show, args = _compose_flags("optimal", args)
     options, overrides = _split_options(args, ("ds", "out", "max_iter", "margin", "cache"))
+    if show:
+        return _show("optimal", show, [overrides])
     spec = load_spec(overrides)
     track = build_track(spec)
     ds, margin, max_iter = (
@@ -332,6 +434,7 @@ def baseline_command(args: list[str]) -> int:
     from racekit.laptime.drivers.replay import REPLAY_ACTION_HZ
     from racekit.run.evaluation import format_summary
 
+    show, args = _compose_flags("evaluate", args)
     options, overrides = _split_options(args, ("episodes", "out", "speed_scale", "tracker"))
     tracker = options.get("tracker")
     if tracker not in (None, "lqr", "stanley"):
@@ -351,6 +454,10 @@ def baseline_command(args: list[str]) -> int:
     speed_scale = DEFAULT_SPEED_SCALE if speed_scale is None else speed_scale
     if not 0.0 < speed_scale <= 1.2:
         raise ConfigError(f"speed_scale={speed_scale}: must be in (0, 1.2]")
+    if show:
+        from_run = overrides and "=" not in overrides[0]
+        shown = [*_saved_overrides(RunDir(Path(overrides[0]))), *overrides[1:]] if from_run else overrides
+        return _show("evaluate", show, [shown])
     if overrides and "=" not in overrides[0]:
         spec, _ = _load_run(RunDir(Path(overrides[0])), overrides[1:])
     else:
@@ -398,6 +505,7 @@ def main(argv: list[str] | None = None) -> int:
     if command not in commands:
         print(f"racekit: unknown command '{command}'\n\n{USAGE}", file=sys.stderr)
         return 2
+    clear_config_dirs()  # --config-dir folders belong to one command line
     try:
         load_plugins()
         return commands[command](rest)

@@ -41,6 +41,7 @@ from omegaconf import OmegaConf
 
 from racekit.core.config import compose, load_spec
 from racekit.core.errors import ConfigError
+from racekit.core.extras import require
 from racekit.run.rundir import RunDir
 
 NO_LAP_S = 10_000.0
@@ -377,7 +378,8 @@ def write_results(study: Any, tune_dir: Path) -> str:
 
 def main(args: list[str]) -> int:
     """``racekit tune``: run the trials the study still lacks, then write ``trials.csv`` and ``best.json``."""
-    import optuna  # imported on call, as in make_objective
+    # Imported on call, as in make_objective; without Optuna: exit 2 naming the extra.
+    optuna = require("optuna", "tune", "racekit tune")
 
     options = parse_args(args)
     load_spec(options.overrides)  # the shared overrides must compose before any trial starts
