@@ -114,13 +114,15 @@ def split_hydra_args(args: Sequence[str]) -> HydraArgs:
         if action is None:
             overrides.append(arg)
             continue
+        if action.nargs == "?" and not equals:  # --info [WHAT]: the next word only if it is one of the choices
+            if i < len(args) and action.choices is not None and args[i] in action.choices:
+                flags += [arg, args[i]]
+                i += 1
+            else:  # spelled out (--info=all), so that an override after it is not read as its value
+                flags.append(f"{arg}={action.const}" if action.const is not None else arg)
+            continue
         flags.append(arg)
         if equals or action.nargs == 0:
-            continue
-        if action.nargs == "?":  # --info [WHAT]: the next word only if it is one of the choices
-            if i < len(args) and action.choices is not None and args[i] in action.choices:
-                flags.append(args[i])
-                i += 1
             continue
         if i < len(args):
             flags.append(args[i])

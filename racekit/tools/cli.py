@@ -148,12 +148,31 @@ def _hydra_flags(args: list[str]) -> tuple[list[str], list[str]]:
     return kept, overrides
 
 
+def _parse_flags(flags: list[str]) -> Any:
+    """Hydra's flags as Hydra's parser reads them; the combinations Hydra refuses with a traceback are exit 2."""
+    from hydra._internal.utils import get_args_parser  # Hydra's parser, to read the flags as Hydra does
+
+    parsed = get_args_parser().parse_args(flags)
+    shown = parsed.cfg is not None or parsed.help
+    if parsed.resolve and not shown:
+        raise ConfigError("--resolve: only with --cfg or --help (it resolves the config they show)")
+    commands = [f for f, on in (("--run", parsed.run), ("--multirun", parsed.multirun), ("--cfg", parsed.cfg),
+                                ("--info", parsed.info), ("--shell-completion", parsed.shell_completion)) if on]  # fmt: skip
+    if len(commands) > 1:
+        raise ConfigError(f"{' and '.join(commands)}: give only one of --run, --multirun, --cfg, --info")
+    return parsed
+
+
 def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -> int:
     """Run the ``train`` Hydra app with ``flags`` and ``overrides``; Hydra's exit 1 before the job is exit 2."""
+    from hydra.core.global_hydra import GlobalHydra
+
     global _task_started
     _task_started = False
+    _parse_flags(flags)
     check_choices(overrides)
     register_search_path()
+    GlobalHydra.instance().clear()  # a compose() or an earlier command in this process may have left it set
     if "--hydra-help" in flags:
         # Hydra composes its own help without the primary config, where a group override has nothing to override
         # (plain Hydra apps fail so too): Hydra's help depends on the hydra.* overrides only.
@@ -184,12 +203,10 @@ def _compose_flags(command: str, args: list[str]) -> tuple[list[str], list[str]]
     ``--cfg``, ``--info``, ``--help`` (and ``--resolve``, ``-p`` with them) are shown by Hydra itself, for the config
     the command would compose; ``-m`` and the flags that pick another primary config have no meaning here.
     """
-    from hydra._internal.utils import get_args_parser  # Hydra's parser, to read the flags as Hydra does
-
     flags, rest = _hydra_flags(args)
     if not flags:
         return [], rest
-    parsed = get_args_parser().parse_args(flags)
+    parsed = _parse_flags(flags)
     if parsed.multirun:
         raise ConfigError(
             f"racekit {command}: -m/--multirun sweeps racekit train"
@@ -204,7 +221,7 @@ def _compose_flags(command: str, args: list[str]) -> tuple[list[str], list[str]]
         if getattr(parsed, dest):
             raise ConfigError(f"racekit {command}: {flag} is for racekit train (this command composes train.yaml)")
     if not any(getattr(parsed, dest) for dest in _SHOW_FLAGS):
-        return [], rest  # --resolve or -p without --cfg: as in Hydra, they change nothing
+        return [], rest  # --run, or -p without --cfg: as in Hydra, they change nothing here
     return flags, rest
 
 
@@ -278,15 +295,6 @@ def _evaluation_plan(args: list[str]) -> tuple[list[list[str]], dict[str, str]]:
 
 
 def evaluate_command(args: list[str]) -> int:
-    # Imported on call: SB3, torch and matplotlib are what `racekit list` must not load.
-    from racekit.components.algos import ALGOS
-    from racekit.envs.core import build_track
-    from racekit.run.evaluation import evaluate_model, format_episodes, format_summary, model_policy
-    from racekit.run.figures import plot_training, plot_training_stages
-    from racekit.run.gif import record_lap
-    from racekit.run.runner import load_model
-    from racekit.run.summary import SummaryExtras
-
     if any(a == "controller=baseline" for a in args):
         return baseline_command([a for a in args if a != "controller=baseline"])
     show, args = _compose_flags("evaluate", args)
@@ -298,6 +306,17 @@ def evaluate_command(args: list[str]) -> int:
     if show:
         episodes_override = [f"eval.episodes={options['episodes']}"] if "episodes" in options else []
         return _show("evaluate", show, [[*_saved_overrides(run), *o, *episodes_override] for o in override_sets])
+
+    # Imported on call (and after --cfg/--help, which need none of them): SB3, torch and matplotlib are what
+    # `racekit list` must not load.
+    from racekit.components.algos import ALGOS
+    from racekit.envs.core import build_track
+    from racekit.run.evaluation import evaluate_model, format_episodes, format_summary, model_policy
+    from racekit.run.figures import plot_training, plot_training_stages
+    from racekit.run.gif import record_lap
+    from racekit.run.runner import load_model
+    from racekit.run.summary import SummaryExtras
+
     # The model training evaluated: the lap-selected one where there is one. model=stages: each stage's model
     # in turn (the thesis's table 5 and figures 5.9-5.24).
     requested = options.get("model")
