@@ -8,7 +8,7 @@ from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
-from racekit.core.config import config_dirs, project_conf
+from racekit.core.config import UnknownOptionError, config_dirs, project_conf
 from racekit.core.errors import ConfigError
 from racekit.core.extras import check_launcher
 from racekit.core.families import GROUPS, registries
@@ -127,7 +127,7 @@ def check_choices(overrides: Sequence[str]) -> None:
         names = list(dict.fromkeys(o.name for o in options(group)))
         for name in _chosen(override):
             if name not in names and "/" not in name:
-                raise ConfigError(
+                raise UnknownOptionError(
                     f"{override.input_line}: unknown {group} option '{name}'. Options: {', '.join(names)} "
                     f"(racekit list {group})"
                 )

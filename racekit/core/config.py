@@ -33,6 +33,10 @@ def project_conf() -> Path | None:
     return folder.resolve() if folder.is_dir() else None
 
 
+class UnknownOptionError(ConfigError):
+    """A config group option that no config folder holds (``track=nosuch``)."""
+
+
 # Folders given with --config-dir on racekit's command line, for every command (train's included: racekit's plugin
 # adds them where Hydra's own --config-dir would, after the other folders).
 _config_dirs: list[Path] = []
@@ -131,12 +135,23 @@ def split_hydra_args(args: Sequence[str]) -> HydraArgs:
 
 
 def missing_option_message(exc: Exception) -> str:
-    """Hydra's "Could not find 'track/nosuch'" (which goes on to dump the search path) as one racekit line."""
+    """Hydra's "Could not find 'track/nosuch'" (which goes on to dump the search path) as racekit's one line.
+
+    The same line as :func:`racekit.core.catalog.check_choices` gives ``racekit train``: the override, the group and
+    its options. A missing option named by a defaults list (an experiment's) keeps Hydra's "In 'FILE':".
+    """
     first = str(exc).strip().splitlines()[0] if str(exc).strip() else "a config option is missing"
+    missing = getattr(exc, "missing_cfg_file", None)
     options = getattr(exc, "options", None)
-    if options:
-        return f"{first}. Options: {', '.join(options)}"
-    return first
+    if not options or not missing or "/" not in missing:
+        return first
+    group, name = missing.rsplit("/", 1)
+    where = first[: first.index("Could not find")] if "Could not find" in first else ""
+    where = "" if where == f"In '{PRIMARY}': " else where  # the command line's own override: nothing to add
+    return (
+        f"{where}{group}={name}: unknown {group} option '{name}'. Options: {', '.join(options)} "
+        f"(racekit list {group})"
+    )
 
 
 def to_container(cfg: DictConfig) -> dict[str, Any]:
@@ -159,20 +174,31 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException, MissingConfigException
 
-    from racekit.core.catalog import check_choices  # the catalog reads this module's folders: imported on call
-
-    check_choices(overrides)
     register_search_path()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
             return hydra_compose(config_name=PRIMARY, overrides=list(overrides))
     except MissingConfigException as exc:
-        raise ConfigError(missing_option_message(exc)) from None
+        raise UnknownOptionError(missing_option_message(exc)) from None
     except (HydraException, OmegaConfBaseException) as exc:
         raise ConfigError(f"cannot compose the config: {exc}") from None
     finally:
         GlobalHydra.instance().clear()
+
+
+def check_options(overrides: Sequence[str] = ()) -> None:
+    """Compose once to find a missing option wherever it is named (an experiment's defaults list included).
+
+    Only that mistake is raised here (as racekit's one line); every other one is left to the composition that
+    follows, which reports it as it always has.
+    """
+    try:
+        compose(overrides)
+    except UnknownOptionError:
+        raise
+    except ConfigError:
+        pass
 
 
 def load_spec(overrides: Sequence[str] = ()) -> ExperimentSpec:

@@ -24,6 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 from racekit.core.catalog import check_choices, render
 from racekit.core.config import (
     add_config_dir,
+    check_options,
     clear_config_dirs,
     load_spec,
     register_search_path,
@@ -194,7 +195,13 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
 
 def train_command(args: list[str]) -> int:
     flags, overrides = _hydra_flags(args)
-    return _run_hydra(flags, _resume_overrides(overrides))
+    overrides = _resume_overrides(overrides)
+    check_choices(overrides)
+    if not _parse_flags(flags).multirun:
+        # An option named inside a preset (an experiment's defaults list) as well: Hydra's own answer to it would
+        # be its search path. A sweep's members are composed by Hydra's launcher, each on its own.
+        check_options(overrides)
+    return _run_hydra(flags, overrides)
 
 
 def _compose_flags(command: str, args: list[str]) -> tuple[list[str], list[str]]:

@@ -70,7 +70,11 @@ def test_folder_plugin_adds_an_option_and_a_term(tmp_path: Path) -> None:
 def test_without_the_plugin_path_the_option_is_unknown(tmp_path: Path) -> None:
     _folder_plugin(tmp_path)
     result = run_racekit("train", "reward=alive", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
-    assert result.returncode == 2 and "reward/alive" in result.stdout + result.stderr
+    assert result.returncode == 2
+    # racekit's one line naming the group and its options (not Hydra's search-path dump)
+    assert "racekit: error: reward=alive: unknown reward option 'alive'. Options: " in result.stderr
+    assert "speed2_steer_crash, " in result.stderr and result.stderr.strip().endswith("(racekit list reward)")
+    assert "search path" not in (result.stdout + result.stderr).lower()
 
 
 def test_a_broken_plugin_names_itself(tmp_path: Path) -> None:
