@@ -10,12 +10,17 @@ same process, minutes apart at most:
   ``Polygon.contains`` for the off-road check) on the same track and the same dynamics;
 - training: the thesis's SAC preset against stable-baselines3's SAC on a do-nothing env with the same spaces, and
   PPO with 64 cars (``algo=ppo_batched``) end to end.
+
+``racekit bench cold_start``: the start-up of fresh processes (the env alone, ``racekit list``) beside
+``python -c pass`` timed in the same rounds (:func:`cold_start`).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -299,8 +304,83 @@ def format_results(r: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+# --------------------------------------------------------------------------------------------------------------
+# bench cold_start: what a fresh process pays before it can step the env, or list the options.
+# --------------------------------------------------------------------------------------------------------------
+
+_ENV_MAKE = (
+    "import json, sys, gymnasium, racekit\n"
+    "gymnasium.make('racekit/Race-v0')\n"
+    "print(json.dumps(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules)))"
+)
+
+
+def _fresh(argv: list[str]) -> tuple[float, str]:
+    """Wall seconds of one fresh ``python`` process running ``argv`` to its end, and its stdout."""
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, check=False)
+    elapsed = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f"bench cold_start: {' '.join(argv)} failed:\n{done.stderr[-2000:]}")
+    return elapsed, done.stdout
+
+
+def cold_start(repeats: int = 3, warmup: bool = True) -> dict[str, Any]:
+    """Start-up of fresh processes, best of ``repeats`` each, beside ``python -c pass`` timed in the same rounds.
+
+    ``env_make``: ``import gymnasium, racekit; gymnasium.make("racekit/Race-v0")`` (it also reports whether torch or
+    SB3 got loaded, which it must not); ``list``: ``racekit list``; ``sb3_import``: ``import stable_baselines3``, the
+    cost the env no longer pays, for scale. One untimed round first (``warmup``) fills the OS file cache and
+    numba's cache.
+    """
+    items = {
+        "reference": ["-c", "pass"],
+        "env_make": ["-c", _ENV_MAKE],
+        "list": ["-m", "racekit.tools.cli", "list"],
+        "sb3_import": ["-c", "import stable_baselines3"],
+    }
+    best = {name: math.inf for name in items}
+    heavy = ""
+    first = 0 if warmup else 1
+    for round_ in range(first, repeats + 1):
+        for name, argv in items.items():  # interleaved, so a busy spell on a shared machine hits every item alike
+            elapsed, out = _fresh(argv)
+            if name == "env_make":
+                heavy = out.strip().splitlines()[-1]
+            if round_ > 0:
+                best[name] = min(best[name], elapsed)
+    ref = best["reference"]
+    return {
+        "seconds": best,
+        "ratio_to_reference": {name: t / ref for name, t in best.items() if name != "reference"},
+        "env_make_loads": json.loads(heavy),
+        "repeats": repeats,
+    }
+
+
+def format_cold_start(r: dict[str, Any]) -> str:
+    """The table of :func:`cold_start`."""
+    t, x = r["seconds"], r["ratio_to_reference"]
+    loads = ", ".join(r["env_make_loads"]) or "neither torch nor SB3"
+    rows = [
+        ("import racekit + gymnasium.make (fresh process)", "env_make"),
+        ("racekit list", "list"),
+        ("import stable_baselines3 (for scale: what the env skips)", "sb3_import"),
+    ]
+    lines = [
+        f"cold start, best of {r['repeats']} fresh processes; reference: python -c pass, {t['reference']:.3f} s",
+        f"| {'start-up':<58} | {'seconds':>8} | {'x reference':>11} |",
+        f"|{'-' * 60}|{'-' * 10}|{'-' * 13}|",
+        *(f"| {label:<58} | {t[key]:>8.2f} | {x[key]:>11.1f} |" for label, key in rows),
+        f"gymnasium.make loaded: {loads}",
+    ]
+    return "\n".join(lines)
+
+
 def main(args: list[str]) -> int:
-    """``racekit bench [track=NAME] [seconds=S] [quick=true] [out=FILE]``."""
+    """``racekit bench [track=NAME] [seconds=S] [quick=true] [out=FILE]``; ``racekit bench cold_start [repeats=N]``."""
+    if args[:1] == ["cold_start"]:
+        return _cold_start_main(args[1:])
     options: dict[str, str] = {}
     for arg in args:
         key, sep, value = arg.partition("=")
@@ -316,6 +396,25 @@ def main(args: list[str]) -> int:
         quick=options.get("quick", "false").lower() in ("1", "true", "yes"),
     )
     print(format_results(results))
+    if "out" in options:
+        Path(options["out"]).write_text(json.dumps(results, indent=2))
+    return 0
+
+
+def _cold_start_main(args: list[str]) -> int:
+    """``racekit bench cold_start [repeats=N] [out=FILE]``."""
+    options = dict(a.partition("=")[::2] for a in args)
+    unknown = [a for a in args if a.partition("=")[0] not in ("repeats", "out") or "=" not in a]
+    if unknown:
+        raise ConfigError(f"racekit bench cold_start: unknown argument '{unknown[0]}'. Use repeats=N, out=FILE")
+    try:
+        repeats = int(options.get("repeats", "3"))
+    except ValueError:
+        raise ConfigError(f"repeats={options['repeats']}: not a whole number") from None
+    if repeats < 1:
+        raise ConfigError(f"repeats={repeats}: must be >= 1")
+    results = cold_start(repeats)
+    print(format_cold_start(results))
     if "out" in options:
         Path(options["out"]).write_text(json.dumps(results, indent=2))
     return 0

@@ -48,6 +48,7 @@ commands:
   evaluate controller=baseline [OVERRIDES...]  drive the optimal line with a tracking controller
   list [GROUP]                     every config option and registered component, with its source
   bench [track=NAME] [quick=true]  simulator and training throughput, beside references measured in the same run
+  bench cold_start [repeats=N]     start-up of fresh processes (the env alone, racekit list) against python's own
 
 examples:
   racekit train
@@ -59,6 +60,7 @@ examples:
   racekit report outputs/multirun/2026-12-15/10-40-00
   racekit tune tune.n_trials=20 'tune.space.reward.steer.beta=uniform(0,1)' budget.steps=20000
   racekit optimal track=spielberg vehicle=etk800
+  racekit train experiment=thesis --cfg job       (Hydra's flags, before or after the overrides)
 """
 
 _task_started = False
