@@ -149,8 +149,7 @@ def missing_option_message(exc: Exception) -> str:
     where = first[: first.index("Could not find")] if "Could not find" in first else ""
     where = "" if where == f"In '{PRIMARY}': " else where  # the command line's own override: nothing to add
     return (
-        f"{where}{group}={name}: unknown {group} option '{name}'. Options: {', '.join(options)} "
-        f"(racekit list {group})"
+        f"{where}{group}={name}: unknown {group} option '{name}'. Options: {', '.join(options)} (racekit list {group})"
     )
 
 

@@ -159,8 +159,9 @@ def _parse_flags(flags: list[str]) -> Any:
     shown = parsed.cfg is not None or parsed.help
     if parsed.resolve and not shown:
         raise ConfigError("--resolve: only with --cfg or --help (it resolves the config they show)")
-    commands = [f for f, on in (("--run", parsed.run), ("--multirun", parsed.multirun), ("--cfg", parsed.cfg),
-                                ("--info", parsed.info), ("--shell-completion", parsed.shell_completion)) if on]  # fmt: skip
+    given = {"--run": parsed.run, "--multirun": parsed.multirun, "--cfg": parsed.cfg, "--info": parsed.info,
+             "--shell-completion": parsed.shell_completion}  # fmt: skip
+    commands = [flag for flag, on in given.items() if on]
     if len(commands) > 1:
         raise ConfigError(f"{' and '.join(commands)}: give only one of --run, --multirun, --cfg, --info")
     return parsed

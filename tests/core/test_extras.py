@@ -80,8 +80,8 @@ CASES = {
 @pytest.mark.parametrize("case", list(CASES))
 def test_a_missing_extra_names_its_pip_install(case: str, tmp_path: Path) -> None:
     blocked, args, expected, extra = CASES[case]
-    result = run_racekit(*args, f"hydra.sweep.dir={tmp_path / 'sweep'}" if "-m" in args or "--multirun" in args
-                         else f"tune.dir={tmp_path / 'tune'}", cwd=tmp_path, env=_without(tmp_path, *blocked))  # fmt: skip
+    where = f"tune.dir={tmp_path / 'tune'}" if args[0] == "tune" else f"hydra.sweep.dir={tmp_path / 'sweep'}"
+    result = run_racekit(*args, where, cwd=tmp_path, env=_without(tmp_path, *blocked))
     err = result.stderr.strip()
     assert result.returncode == 2, result.stdout[-2000:] + err[-3000:]
     assert err == (

@@ -24,14 +24,15 @@ def _loaded(code: str) -> dict[str, object]:
 
 
 def test_gymnasium_make_and_step_import_neither_torch_nor_sb3() -> None:
+    heavy = repr(HEAVY)
     found = _loaded(
         "import json, sys, gymnasium, racekit\n"
-        "after_import = sorted(m for m in %r if m in sys.modules)\n"
+        f"after_import = sorted(m for m in {heavy} if m in sys.modules)\n"
         "env = gymnasium.make('racekit/Race-v0', overrides=['track=oval'])\n"
         "obs, _ = env.reset(seed=0)\n"
         "_, reward, *_ = env.step(env.action_space.sample())\n"
         "print(json.dumps({'after_import': after_import, 'obs': len(obs), 'reward': float(reward),\n"
-        "                  'after_make': sorted(m for m in %r if m in sys.modules)}))" % (HEAVY, HEAVY)
+        f"                  'after_make': sorted(m for m in {heavy} if m in sys.modules)}}))"
     )
     assert found["after_import"] == []
     assert found["after_make"] == []

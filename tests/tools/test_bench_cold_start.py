@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+
 import pytest
 
 from racekit.core.errors import ConfigError
@@ -11,7 +12,7 @@ from racekit.tools.bench import cold_start, format_cold_start, main
 
 @pytest.mark.parametrize("args", [["cold_start", "repeats=0"], ["cold_start", "repeats=x"], ["cold_start", "fast"]])
 def test_bad_arguments_are_config_errors(args: list[str]) -> None:
-    with pytest.raises(ConfigError, match="repeats|unknown argument 'fast'"):
+    with pytest.raises(ConfigError, match=r"repeats|unknown argument 'fast'"):
         main(args)
 
 
