@@ -6,6 +6,14 @@ trains on, composed from the same config groups.
 
 from __future__ import annotations
 
+import os
+
+# numba's parallel kernels run on GNU OpenMP here, whose threads spin at every barrier by default: beside a busy
+# neighbour (a sweep's other member) a spinning thread holds a core the late thread needs. Passive waiting sleeps
+# instead: 256 cars in RaceVecEnv beside one busy process, 57k car-steps/s against 28k spinning; with no busy
+# neighbour 80k against 86k (docs/results/2026-12-17-threads.md). Set before libgomp loads; the user's setting wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 import gymnasium
 
 __version__ = "0.1.0"

@@ -25,7 +25,6 @@ import platform
 import subprocess
 import sys
 import time
-import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -144,10 +143,11 @@ def baseline_ratio(track: str | None, out: Path) -> float | None:
 
 
 def _median_range(curves: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    stack = np.vstack(curves)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns before any lap
-        return np.nanmedian(stack, axis=0), np.nanmin(stack, axis=0), np.nanmax(stack, axis=0)
+    """Median, best and worst over seeds; a seed without a lap yet counts as infinitely slow, so the median is
+    finite only where at least half the seeds have lapped (as the table's median)."""
+    stack = np.where(np.isnan(np.vstack(curves)), np.inf, np.vstack(curves))
+    median, low, high = np.median(stack, axis=0), stack.min(axis=0), stack.max(axis=0)
+    return tuple(np.where(np.isfinite(a), a, np.nan) for a in (median, low, high))  # type: ignore[return-value]
 
 
 def write_results(results: list[RunResult], out: Path, baseline: float | None, meta: dict[str, Any]) -> str:
@@ -191,7 +191,8 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
             best_text = f"{best:.3f}" if np.isfinite(best) else "none"
             lap_text = f"{lap:.2f}" if lap else "not completed"
             name = f"{preset} (demonstrations)" if r.final.get("demonstrations") else preset
-            lines.append(f"| {name} | {r.seed} | {steps} | {lap_text} | {t_ref or ''} | {final_text} | {best_text} |")
+            t_ref_text = f"{t_ref:.2f}" if t_ref else ""
+            lines.append(f"| {name} | {r.seed} | {steps} | {lap_text} | {t_ref_text} | {final_text} | {best_text} |")
         lines.append(
             f"| **{preset}** | median | | | | **{_fmt(float(np.median(finals)))}** | "
             f"**{_fmt(float(np.median(bests)))}** |"
@@ -211,12 +212,22 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
             median, low, high = _median_range([best_so_far(r, xs, by) for r in runs])
             demos = " with demonstrations" if any(r.final.get("demonstrations") for r in runs) else ""
             (line,) = ax.plot(xs, median, label=f"{preset}{demos} (median of {len(runs)})")
-            ax.fill_between(xs, low, high, color=line.get_color(), alpha=0.2)
+            ax.fill_between(
+                xs, low, np.where(np.isnan(high) & ~np.isnan(low), 3.0, high), color=line.get_color(), alpha=0.2
+            )
+            # Each run's final evaluation (the kept model's lap from rest), where the run ended.
+            ends = [
+                (r.final.get("train", {}).get("wall_time_s" if by == "wall" else "steps"), r.final.get("ratio"))
+                for r in runs
+            ]
+            ends = [(x, y) for x, y in ends if x is not None and y]
+            if ends:
+                ax.scatter(*zip(*ends, strict=True), color=line.get_color(), marker="x", zorder=3)
         ax.axhline(1.0, color="k", lw=1, ls="--", label="T_ref (the limit)")
         if baseline:
             ax.axhline(baseline, color="grey", lw=1, ls=":", label=f"classical baseline ({baseline:.2f})")
         ax.set_xlabel(label)
-        ax.set_ylabel("best lap so far / T_ref")
+        ax.set_ylabel("best selection lap so far / T_ref (x: final evaluation)")
         ax.set_ylim(0.9, 3.0)
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
