@@ -18,8 +18,10 @@ setup: $(BIN)/racekit
 train: setup
 	$(BIN)/racekit train $(ARGS)
 
+# On every core (pytest-xdist; each test's trainings take one torch and one numba thread).
+JOBS ?= auto
 test: setup
-	$(BIN)/python -m pytest -q $(ARGS)
+	$(BIN)/python -m pytest -q -n $(JOBS) $(ARGS)
 
 lint: setup
 	$(BIN)/ruff check racekit tests plugins benchmarks

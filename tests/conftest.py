@@ -37,5 +37,11 @@ def _limit_cache(tmp_path_factory):
     """Evaluations solve and cache the physical limit: keep the cache in the session's temporary folder, not in
     the user's ``~/.cache``."""
     if "RACEKIT_CACHE" not in os.environ:
-        os.environ["RACEKIT_CACHE"] = str(tmp_path_factory.mktemp("racekit_cache"))
+        base = tmp_path_factory.getbasetemp()
+        # pytest-xdist's workers each have a base folder under the run's: they share one cache there (its writes
+        # are atomic), so a limit is solved once per run, not once per worker.
+        root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+        cache = root / "racekit_cache"
+        cache.mkdir(exist_ok=True)
+        os.environ["RACEKIT_CACHE"] = str(cache)
     yield
