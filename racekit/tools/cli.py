@@ -417,15 +417,16 @@ def _number(options: dict[str, str], key: str, kind: type) -> Any:
 
 
 def optimal_command(args: list[str]) -> int:
+    show, args = _compose_flags("optimal", args)
+    options, overrides = _split_options(args, ("ds", "out", "max_iter", "margin", "cache"))
+    if show:
+        return _show("optimal", show, [overrides])
+
     # Imported on call: the lap-time solver (CasADi) and the simulator's modules.
     from racekit.envs.core import build_track
     from racekit.laptime.limit import estimated_envelope, solve_limit
     from racekit.laptime.outputs import format_entry, write_outputs
 
-    show, args = _compose_flags("optimal", args)
-    options, overrides = _split_options(args, ("ds", "out", "max_iter", "margin", "cache"))
-    if show:
-        return _show("optimal", show, [overrides])
     spec = load_spec(overrides)
     track = build_track(spec)
     ds, margin, max_iter = (

@@ -94,7 +94,7 @@ def test_a_hydra_flag_works_before_or_after_the_overrides(
     check(out)
 
 
-@pytest.mark.parametrize("command", ["optimal", "tune", "evaluate"])
+@pytest.mark.parametrize("command", ["optimal", "tune", "evaluate", "baseline"])
 def test_commands_that_compose_show_their_config_through_hydra(
     command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -105,10 +105,14 @@ def test_commands_that_compose_show_their_config_through_hydra(
         args = [str(tmp_path), *args, "episodes=3"]
     if command == "tune":
         args = ["tune.n_trials=2", *args, "tune.study=x"]
+    if command == "baseline":  # the tracking controller's own defaults are in the config it shows
+        command, args = "evaluate", ["controller=baseline", *args, "episodes=2"]
     assert main([command, *args]) == 0
     cfg = yaml.safe_load(capsys.readouterr().out)
     assert (cfg["vehicle"]["name"], cfg["seed"]) == ("legran", 5)
-    if command == "evaluate":
+    if "controller=baseline" in args:
+        assert cfg["action"]["type"] == "throttle_steer" and cfg["env"]["action_hz"] > 5.0  # action=direct
+    if (tmp_path / ".hydra").exists():
         assert cfg["track"]["circuit"] == "Spielberg" and cfg["eval"]["episodes"] == 3
 
 
