@@ -229,7 +229,7 @@ def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
         (["budget.steps=-5"], "budget.steps"),
         (["observation.lidar.rays=0"], "observation.lidar.rays"),
         (["observation.lidar.fov_deg=400"], "observation.lidar.fov_deg"),
-        (["reward=nope"], "reward/nope"),
+        (["reward=nope"], "reward=nope: unknown reward option 'nope'. Options: progress, "),
         (["reward.speed.type=nope"], "reward.speed.type: unknown reward term 'nope'"),
         (["algo.batch_sizee=3"], "algo.batch_sizee"),
         (["vehicle.mass_kg=-3"], "vehicle.mass_kg"),
