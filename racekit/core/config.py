@@ -9,6 +9,7 @@ every Hydra flag works where Hydra users put it.
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -76,18 +77,40 @@ def search_entries() -> list[tuple[str, str]]:
     return entries
 
 
+def _searchpath_plugin() -> type:
+    """racekit's SearchPathPlugin class, from ``hydra_plugins.racekit_searchpath``.
+
+    An editable install made before the plugin existed maps only the ``racekit`` package, so the module is then
+    loaded from the checkout beside it (reinstalling makes it importable, and visible to Hydra's own scan).
+    """
+    try:
+        from hydra_plugins.racekit_searchpath import RacekitSearchPathPlugin
+
+        return RacekitSearchPathPlugin
+    except ImportError:
+        pass
+    path = Path(__file__).resolve().parents[2] / "hydra_plugins" / "racekit_searchpath" / "__init__.py"
+    spec = importlib.util.spec_from_file_location("racekit_searchpath_checkout", path)
+    if not path.is_file() or spec is None or spec.loader is None:
+        raise ConfigError(
+            "racekit's Hydra plugin (hydra_plugins.racekit_searchpath) is not installed: reinstall racekit "
+            "(in a clone: pip install -e .)"
+        )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.RacekitSearchPathPlugin  # type: ignore[no-any-return]
+
+
+_registered: list[type] = []
+
+
 def register_search_path() -> None:
     """Register racekit's SearchPathPlugin with Hydra (idempotent); Hydra calls it whenever it builds a search path."""
     from hydra.core.plugins import Plugins
 
-    try:
-        from hydra_plugins.racekit_searchpath import RacekitSearchPathPlugin
-    except ImportError:
-        raise ConfigError(
-            "racekit's Hydra plugin (hydra_plugins.racekit_searchpath) is not importable: reinstall racekit "
-            "(in a clone: pip install -e .)"
-        ) from None
-    Plugins.instance().register(RacekitSearchPathPlugin)
+    if not _registered:
+        _registered.append(_searchpath_plugin())
+    Plugins.instance().register(_registered[0])
 
 
 class HydraArgs(NamedTuple):

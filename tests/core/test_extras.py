@@ -93,16 +93,16 @@ def test_a_missing_extra_names_its_pip_install(case: str, tmp_path: Path) -> Non
 
 
 def test_a_missing_pybullet_names_its_extra_when_a_pybullet_car_is_built(tmp_path: Path) -> None:
-    # The baseline controller builds the env without loading torch: the cheapest command that builds a backend.
-    out = tmp_path / "baseline"
-    result = run_racekit("evaluate", "controller=baseline", "backend=pybullet", f"out={out}", cwd=tmp_path,
-                         env=_without(tmp_path, "pybullet"))  # fmt: skip
+    run = tmp_path / "run"
+    result = run_racekit("train", "backend=pybullet", "budget.steps=300", "log.progress_bar=false",
+                         f"hydra.run.dir={run}", cwd=tmp_path, env=_without(tmp_path, "pybullet"))  # fmt: skip
     assert result.returncode == 2, result.stderr[-3000:]
-    assert result.stderr.strip() == (
+    assert result.stderr.strip().endswith(
         "racekit: error: backend=pybullet needs 'pybullet', which is not installed: pip install 'racekit[pybullet]' "
         "(in a clone of racekit: pip install -e '.[pybullet]')"
     )
-    assert "pybullet" in _extras() and not out.exists()
+    assert "Traceback" not in result.stderr and "pybullet" in _extras()
+    assert not (run / "models" / "final.zip").exists()
 
 
 def test_the_shim_blocks_only_what_it_names(tmp_path: Path) -> None:
@@ -119,3 +119,14 @@ def test_every_launcher_racekit_names_points_at_an_extra_that_installs_it() -> N
     for launcher, (modules, extra) in LAUNCHERS.items():
         plugin = modules[0].split(".")[1].replace("_", "-")
         assert any(dep.startswith(plugin) for dep in extras[extra]), (launcher, extra)
+
+
+def test_an_install_without_the_search_path_plugin_still_finds_project_options(tmp_path: Path) -> None:
+    # An editable install made before hydra_plugins/ existed cannot import it: racekit loads it from the checkout,
+    # so the project's ./conf is still searched.
+    (tmp_path / "conf" / "reward").mkdir(parents=True)
+    (tmp_path / "conf" / "reward" / "mine.yaml").write_text("# mine\nprogress: {type: progress, per_metre: 3.0}\n")
+    env = _without(tmp_path, "hydra_plugins.racekit_searchpath")
+    result = run_racekit("train", "reward=mine", "--cfg", "job", "-p", "reward", cwd=tmp_path, env=env)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "per_metre: 3.0" in result.stdout
