@@ -18,8 +18,8 @@ setup: $(BIN)/racekit
 train: setup
 	$(BIN)/racekit train $(ARGS)
 
-# On every core (pytest-xdist; each test's trainings take one torch and one numba thread).
-JOBS ?= auto
+# JOBS=auto runs the suite on every core (pytest-xdist); 0 (the default, and CI): one process.
+JOBS ?= 0
 test: setup
 	$(BIN)/python -m pytest -q -n $(JOBS) $(ARGS)
 
