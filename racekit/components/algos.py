@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import torch
 from pydantic import Field
@@ -27,11 +27,14 @@ class PolicyKwargs(Params):
     """Network shape.
 
     Args:
-        net_arch: hidden layer sizes (shared shape for actor and critic), e.g. ``[256, 256]``.
+        net_arch: hidden layer sizes (shared shape for actor and critic), e.g. ``[256, 256]``; each 1-65536 units
+            (``[]``: no hidden layer, a linear policy).
         activation: relu, tanh, elu or leaky_relu.
     """
 
-    net_arch: list[int] | None = None
+    # A layer of zero (or fewer) units cuts the network; more than 65536 units (a 16 GiB weight matrix between two
+    # such layers) is a typo.
+    net_arch: list[Annotated[int, Field(ge=1, le=65536)]] | None = None
     activation: Literal["relu", "tanh", "elu", "leaky_relu"] | None = None
 
     def to_sb3(self) -> dict[str, Any]:

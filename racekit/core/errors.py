@@ -28,3 +28,8 @@ class CheckpointError(RacekitError):
 
 class PluginError(RacekitError):
     """A plugin failed to load or registered something invalid."""
+
+
+class ActionError(RacekitError):
+    """An action handed to the env is not a finite number (NaN or infinite): the message names the car and its
+    action. A policy that outputs NaN has diverged; stepping on would fill the rollout with NaN."""

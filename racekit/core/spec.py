@@ -8,10 +8,11 @@ what is allowed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from racekit.core import families, reference_results
 from racekit.core.errors import ConfigError
@@ -29,15 +30,30 @@ class Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+# The most env steps a budget may ask for: 1e12 steps at a million steps a second is 11 days, so more is a typo
+# (budget.steps=5e22 would otherwise start, and scale every stage by 1e17).
+MAX_BUDGET_STEPS = 10**12
+
+
 class Budget(Section):
     """Args:
-    steps: cap on the run's total env steps; the curriculum's stages are scaled in proportion (None: as
-        configured).
+    steps: cap on the run's total env steps, a whole number up to 1e12 (``5e4`` is accepted as 50000); the
+        curriculum's stages are scaled in proportion (None: as configured).
     wall_s: stop training after this many seconds of wall time (the learning benchmark's budget), then save and
         evaluate as at the end of the last stage; None: no limit. Results then depend on the machine's speed."""
 
-    steps: int | None = Field(None, ge=1)
+    steps: int | None = Field(None, ge=1, le=MAX_BUDGET_STEPS)
     wall_s: float | None = Field(None, gt=0.0)
+
+    @field_validator("steps", mode="before")
+    @classmethod
+    def _whole_steps(cls, value: Any) -> Any:
+        # pydantic turns True into 1 and 5e22 into an int; a step count is neither a flag nor a huge float.
+        if isinstance(value, bool):
+            raise ValueError("must be a whole number of steps, not a boolean")
+        if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+            raise ValueError("must be a whole number of steps")
+        return value
 
 
 class EnvSettings(Section):

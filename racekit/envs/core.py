@@ -22,6 +22,7 @@ from racekit.components.fused import NO_TERMINATION, FusedPlan, Kind
 from racekit.components.observations import OBSERVATIONS
 from racekit.components.rewards import REWARDS
 from racekit.components.terminations import TERMINATIONS
+from racekit.core.errors import ActionError
 from racekit.core.spec import ExperimentSpec, RandomStart
 from racekit.envs.start_plan import StartPlan
 from racekit.tracks import TRACKS, Track
@@ -45,6 +46,23 @@ def track_name(spec: ExperimentSpec) -> str | None:
     params = spec.track.params
     name = getattr(params, "circuit", None) or getattr(params, "route", None) or getattr(params, "path", None)
     return str(name) if name else None
+
+
+def non_finite_action(actions: np.ndarray, limit: int = 3) -> ActionError:
+    """The error for a batch of actions that holds NaN or infinite values: the first cars' indices and actions.
+
+    Args:
+        actions: ``(N, ...)`` actions of N cars, at least one of them not finite.
+        limit: cars named in full (the rest are counted).
+    """
+    batch = np.asarray(actions, dtype=np.float64).reshape(len(actions), -1)
+    bad = np.flatnonzero(~np.isfinite(batch).all(axis=1))
+    shown = "; ".join(f"car {int(i)}: {np.array2string(batch[i], separator=', ')}" for i in bad[:limit])
+    more = f" and {bad.size - limit} more cars" if bad.size > limit else ""
+    return ActionError(
+        f"action not finite (NaN or infinite) for {shown}{more}; actions must be finite numbers (a policy that "
+        "outputs NaN has diverged: lower algo.learning_rate or check the reward scale). Nothing was stepped."
+    )
 
 
 @dataclass
@@ -330,8 +348,15 @@ class RaceCore:
         return np.minimum(obs, self._obs_high, out=obs)
 
     def step(self, actions: np.ndarray) -> StepResult:
-        """Advance every car by one action period."""
+        """Advance every car by one action period.
+
+        Raises:
+            ActionError: an action is NaN or infinite (checked before anything moves, so the cars, the action
+                map's state and the counters are as before the call).
+        """
         assert self.snap is not None, "call reset() first"
+        if not np.isfinite(actions).all():  # one check of the whole batch: the only cost a finite step pays
+            raise non_finite_action(actions)
         before = self.snap
         controls, steer_rate = self.action_map.controls(actions)
         self.backend.advance(controls, self.dt)

@@ -79,6 +79,11 @@ def _first_bad_row(arr: np.ndarray) -> int | None:
     return int(np.argmax(bad)) if bad.any() else None
 
 
+def _repeated_rows(points: np.ndarray) -> np.ndarray:
+    """Rows whose point is the previous row's (to DeepRacer's tolerance)."""
+    return np.flatnonzero(np.linalg.norm(np.diff(points, axis=0), axis=1) <= 1e-9) + 1
+
+
 def _build(path: Path | str, **kwargs: object) -> Track:
     """Construct the track; a TrackError from the geometry checks gets the file name in front."""
     try:
@@ -127,11 +132,16 @@ def load_deepracer(
     row = _first_bad_row(data)
     if row is not None:
         raise _fail(path, f"NaN or infinite value in row {row}")
+    notes: list[str] = []
+    repeats = _repeated_rows(data[:, 0:2])
+    if repeats.size and 2 * repeats.size >= len(data) - 1:
+        # A few repeated points are DeepRacer's own habit; half the file repeating is a file written twice over.
+        kept = "dropped, as DeepRacer's simulator does" if dedupe else "the road uses each point once"
+        notes.append(f"{repeats.size} of {len(data)} rows repeat the previous row's centre point: {kept}")
     if dedupe:
         data, _ = drop_repeated_rows(data)
     if len(data) < 4:
         raise _fail(path, f"a track needs at least 4 points, got {len(data)} rows")
-    notes: list[str] = []
     if not np.all(data[0] == data[-1]):
         data, note = close_open_route(data)
         notes.append(note)
@@ -217,6 +227,15 @@ def load_tum(path: Path | str, name: str | None = None, license: str | None = No
         raise _fail(path, f"NaN or infinite value in {where(row)}")
     if len(data) < 4:
         raise _fail(path, f"a track needs at least 4 points, got {len(data)} rows")
+    repeats = _repeated_rows(data[:, 0:2])
+    if repeats.size:
+        # The racetrack database has one row per point; a repeat is an export mistake (or the file written twice).
+        shown = ", ".join(where(int(r)) for r in repeats[:3]) + (
+            f" and {repeats.size - 3} more" if repeats.size > 3 else ""
+        )
+        raise _fail(
+            path, f"{shown} repeat{'s' if repeats.size == 1 else ''} the previous row's point; give each point once"
+        )
     for col, label in ((2, "w_tr_right_m"), (3, "w_tr_left_m")):
         bad = np.flatnonzero(data[:, col] <= 0.0)
         if bad.size:

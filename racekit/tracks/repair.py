@@ -18,7 +18,7 @@ import math
 import numpy as np
 import shapely
 
-from racekit.tracks.track import geometry_rows, menger_curvature, signed_area, vertex_normals
+from racekit.tracks.track import folded_segments, geometry_rows, menger_curvature, signed_area, vertex_normals
 
 # DeepRacer's tolerance for a repeated centre point (track_data.py _sanitize_waypoints), m.
 _REPEAT_EPS = 1e-9
@@ -166,8 +166,10 @@ def repair_route(data: np.ndarray) -> tuple[np.ndarray, list[str]]:
 
     In turn: inner and outer columns swapped for the whole file (the inner border outside the loop) are swapped
     back; border points on the wrong side of the centre line or on it (a pinch) are moved out to the width of the
-    rows either side; where the borders still cross (themselves or each other), the border points around the
-    crossing are rebuilt from the centre line at their own widths, kept inside the bend radius. Rows that need no
+    rows either side; a border that runs backwards (wider than the bend's radius on its inside, so it folds over
+    itself) is rebuilt from the centre line inside the bend radius there; where the borders still cross (themselves
+    or each other), the border points around the crossing are rebuilt from the centre line at their own widths, kept
+    inside the bend radius. Rows that need no
     repair are left exactly as they are.
 
     Args:
@@ -202,12 +204,44 @@ def repair_route(data: np.ndarray) -> tuple[np.ndarray, list[str]]:
                 f"{name} border ({side} of the centre line) {_rows(fix)}: on the centre line or across it; moved out "
                 "to the width of the rows either side"
             )
+    folds = _mend_folds(body, normals, kappa, left_col, right_col, rows)
+    if folds:
+        notes.append(folds)
     crossing = _mend_crossings(body, normals, kappa, left_col, right_col, rows)
     if crossing:
         notes.append(crossing)
     data[:-1] = body
     data[-1] = data[0]
     return data, notes
+
+
+def _mend_folds(
+    body: np.ndarray,
+    normals: np.ndarray,
+    kappa: np.ndarray,
+    left_col: slice,
+    right_col: slice,
+    rows: np.ndarray,
+) -> str | None:
+    """Rebuild the border points of each segment where a border runs backwards against the centre line (a border
+    farther out than the bend's centre, on the inside of the bend), inside the bend radius; a note, or None."""
+    moved: dict[str, set[int]] = {}
+    for col, sign in ((left_col, 1.0), (right_col, -1.0)):
+        for _ in range(_CROSS_ATTEMPTS):
+            folds = folded_segments(body[rows, 0:2], body[rows, col])
+            if not folds.size:
+                break
+            fix = np.unique(np.concatenate([rows[folds], rows[(folds + 1) % len(rows)]]))
+            lateral = np.abs(_lateral(body[:, 0:2], body[:, col], normals, sign))
+            body[fix, col] = _rebuild(body[:, 0:2], normals, kappa, lateral, sign, fix)
+            moved.setdefault("inner" if col == slice(2, 4) else "outer", set()).update(int(r) for r in fix)
+    if not moved:
+        return None
+    where = " and ".join(f"{name} border {_rows(sorted(found))}" for name, found in sorted(moved.items()))
+    return (
+        f"the road was wider than the bend's radius ({where} ran backwards, folding the road over itself); "
+        "rebuilt from the centre line inside the bend radius"
+    )
 
 
 def _road(body: np.ndarray, rows: np.ndarray) -> shapely.Polygon:

@@ -36,6 +36,12 @@ _GLOBAL_CHUNK = 1 << 20
 _PARALLEL_FROM = 128
 # Neighbouring edge segments (each side of the projected segment) searched by `contains`.
 _EDGE_NEIGHBOURS = 2
+#: The largest coordinate a track may have, m. No road is 10,000 km from a sensible origin (UTM northings stay below
+#: it), so a bigger one is a unit or export mistake (coordinates of 1e12 m), not a place.
+MAX_COORDINATE_M = 1e7
+# An edge segment that runs backwards against its centre segment by more than this share of the centre segment's
+# length (squared, as a dot product) folds the road over itself; smaller is float noise on a coincident pair.
+_FOLD_SHARE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,34 @@ def _check_finite(name: str, arr: np.ndarray) -> None:
     if bad.any():
         row = int(np.argwhere(bad)[0][0])
         raise TrackError(f"{name} has a NaN or infinite value at point {row}")
+
+
+def _check_scale(name: str, arr: np.ndarray) -> None:
+    """Coordinates (or widths) within :data:`MAX_COORDINATE_M` of the origin."""
+    far = np.abs(arr) > MAX_COORDINATE_M
+    if far.any():
+        row = int(np.argwhere(far)[0][0])
+        raise TrackError(
+            f"{name} has a value of {float(arr[far][0]):.3g} m at point {row}: "
+            f"more than {MAX_COORDINATE_M:g} m (10,000 km) from the origin; give metres relative to the track"
+        )
+
+
+def folded_segments(centre: np.ndarray, edge: np.ndarray) -> np.ndarray:
+    """Segments where an edge runs backwards against the centre line: there the road is wider than the bend's
+    radius on the inside of the bend and folds over itself (its edge crosses the centre of the bend).
+
+    Args:
+        centre: (N, 2) closed polyline, no repeated closing point, metres.
+        edge: (N, 2) the edge points beside each centre point, metres.
+
+    Returns:
+        Indices ``i`` of the segments ``i -> (i + 1) % N`` that fold.
+    """
+    d_centre = np.roll(centre, -1, axis=0) - centre
+    d_edge = np.roll(edge, -1, axis=0) - edge
+    along = np.sum(d_centre * d_edge, axis=1)
+    return np.flatnonzero(along < -_FOLD_SHARE * np.sum(d_centre * d_centre, axis=1))
 
 
 def signed_area(ring: np.ndarray) -> float:
@@ -264,6 +298,7 @@ class Track:
         points = _as_points("centre", centre)
         k = len(points)
         _check_finite("centre", points)
+        _check_scale("centre", points)
         self.waypoints_raw = points.copy() if waypoints_raw is None else _as_points("waypoints_raw", waypoints_raw)
         self.borders_raw = None
         if borders_raw is not None:
@@ -281,11 +316,13 @@ class Track:
             if edge is not None:
                 raw_edges[edge_name] = _as_points(edge_name, edge, k)
                 _check_finite(edge_name, raw_edges[edge_name])
+                _check_scale(edge_name, raw_edges[edge_name])
             elif width is None:
                 raise TrackError(f"give either {width_name} or {edge_name}")
             else:
                 raw_widths[width_name] = _as_values(width_name, width, k)
                 _check_finite(width_name, raw_widths[width_name])
+                _check_scale(width_name, raw_widths[width_name])
         raw_z = None if z is None else _as_values("z", z, k)
         if raw_z is not None:
             _check_finite("z", raw_z)
@@ -339,6 +376,10 @@ class Track:
             [np.concatenate([edge, np.roll(edge, -1, axis=0)], axis=1) for edge in (self.left_edge, self.right_edge)]
         )
         self.polygon = self._build_polygon()
+        # After the polygon: an edge that folds back inside a valid polygon (a road wider than its bend's radius all
+        # round a bend) passes every test above.
+        for side, *_ in sides:
+            self._check_folds(side, rows)
         # The arrays are shared with cached projection tables and between tracks: make them read-only.
         for arr in (
             self.centre, self.w_left, self.w_right, self.left_edge, self.right_edge, self.z, self.s, self.seg_len,
@@ -352,6 +393,26 @@ class Track:
         self._edge_table = np.ascontiguousarray(edge_table)  # (2, 4, N), read by the compiled `contains`
 
     # ------------------------------------------------------------------ construction helpers
+
+    def _check_folds(self, side: str, rows: np.ndarray) -> None:
+        """Refuse an edge that runs backwards against the centre line (:func:`folded_segments`).
+
+        Args:
+            side: ``"left"`` or ``"right"``.
+            rows: the input row of each geometry vertex.
+        """
+        edge, width = (self.left_edge, self.w_left) if side == "left" else (self.right_edge, self.w_right)
+        folds = folded_segments(self.centre, edge)
+        if not folds.size:
+            return
+        i, n = int(folds[0]), len(self.centre)
+        radius = 1.0 / max(abs(float(self.curvature[i])), 1e-12)
+        raise TrackError(
+            f"the {side} edge runs backwards from point {int(rows[i])} to point {int(rows[(i + 1) % n])} "
+            f"(near ({self.centre[i, 0]:.3f}, {self.centre[i, 1]:.3f})): the road there is {width[i]:.3g} m "
+            f"wide on that side, more than the bend's radius of about {radius:.3g} m, so its edge folds over "
+            f"itself ({folds.size} segment{'s' if folds.size > 1 else ''} of {n}); narrow the road or widen the bend"
+        )
 
     def _build_segments(self) -> None:
         c = self.centre

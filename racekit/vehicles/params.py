@@ -8,9 +8,10 @@ optimal-control problem, so "the same car" means the same numbers everywhere.
 from __future__ import annotations
 
 import itertools
-from typing import Literal
+import math
+from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, ConfigDict, Field, model_validator
 
 from racekit.core.registry import Params
 
@@ -19,9 +20,42 @@ GRAVITY = 9.81
 # Keys that name the car in an external simulator and do not change racekit's own models of it (the 2D model, the
 # pybullet URDF, the lap-time solver): left out of the caches' keys, so adding one does not recompute a limit.
 SIMULATOR_KEYS = ("beamng_model", "beamng_config")
+# Cross-checks of the whole car (VehicleParams._check). Each is far outside every real vehicle, so it only catches a
+# typo or a unit mix-up (1e-9 kg, a mass in grams), never a car that exists:
+# - power per mass, W/kg: a top-fuel dragster has ~8,000; the library's cars 20-450.
+_MAX_POWER_PER_KG = 10_000.0
+# - braking force per weight, g: a Formula 1 car peaks at ~6 g; the library's cars 0.5-2.5.
+_MAX_BRAKE_G = 10.0
+# - radius of gyration about the yaw axis (sqrt(I / m)) per body length: a uniform rod has 0.29; the library's cars
+#   0.19-0.34. Outside this band the inertia does not belong to that mass and length.
+_GYRATION_PER_LENGTH = (0.05, 1.0)
 
 
-class Tyres(Params):
+def _within(low: float, high: float, why: str) -> AfterValidator:
+    """Physical bounds of one parameter, ``low <= value <= high``, with the reason in the error message.
+
+    Args:
+        low: smallest value accepted.
+        high: largest value accepted.
+        why: what the bounds span, shown when a value is outside them.
+    """
+
+    def check(value: float) -> float:
+        if not low <= value <= high:
+            raise ValueError(f"must be between {low:g} and {high:g} ({why})")
+        return value
+
+    return AfterValidator(check)
+
+
+class _Physical(Params):
+    """Base of the vehicle's models: every number must be finite (an infinite mass or a NaN torque would only
+    surface as NaN observations deep in training)."""
+
+    model_config = ConfigDict(allow_inf_nan=False)
+
+
+class Tyres(_Physical):
     """Simplified Magic Formula lateral tyre, the same on both axles.
 
     ``F_y = mu * F_z * sin(C * atan(B * alpha - E * (B * alpha - atan(B * alpha))))``.
@@ -34,12 +68,16 @@ class Tyres(Params):
     """
 
     mu: float = Field(1.0, gt=0.05, le=3.0)
-    stiffness_b: float = Field(10.0, gt=0.0)
+    stiffness_b: Annotated[float, Field(gt=0.0), _within(0.0, 100.0, "real tyres have 4-20")] = 10.0
     shape_c: float = Field(1.9, gt=0.0, le=3.0)
-    curvature_e: float = Field(0.97, le=1.0)
+    curvature_e: Annotated[float, _within(-10.0, 1.0, "real tyres have -2 to 1")] = 0.97
 
 
-class Engine(Params):
+# Engine speeds, rpm: model-car motors reach ~100,000.
+_RPM = _within(0.0, 200_000.0, "model-car motors reach ~100,000 rpm")
+
+
+class Engine(_Physical):
     """Engine with a normalised torque curve, capped by power.
 
     Args:
@@ -50,10 +88,10 @@ class Engine(Params):
         torque_curve: ``[[rpm, fraction_of_max_torque], ...]`` in increasing rpm, linearly interpolated.
     """
 
-    max_power_kw: float = Field(gt=0.0)
-    max_torque_nm: float = Field(gt=0.0)
-    idle_rpm: float = Field(800.0, gt=0.0)
-    redline_rpm: float = Field(6500.0, gt=0.0)
+    max_power_kw: Annotated[float, Field(gt=0.0), _within(0.0, 1e4, "10 MW: more than a top-fuel dragster")]
+    max_torque_nm: Annotated[float, Field(gt=0.0), _within(0.0, 1e5, "a mining truck's engine makes ~15,000 N m")]
+    idle_rpm: Annotated[float, Field(gt=0.0), _RPM] = 800.0
+    redline_rpm: Annotated[float, Field(gt=0.0), _RPM] = 6500.0
     torque_curve: list[tuple[float, float]] = Field(
         default_factory=lambda: [(800.0, 0.6), (2000.0, 0.95), (4000.0, 1.0), (6500.0, 0.8)]
     )
@@ -70,7 +108,11 @@ class Engine(Params):
         return self
 
 
-class Gearbox(Params):
+# A gear or final drive ratio: a truck's crawler gear is ~15, a model car's single reduction ~15.
+_RATIO = _within(0.0, 100.0, "a truck's crawler gear is ~15")
+
+
+class Gearbox(_Physical):
     """Automatic gearbox.
 
     Args:
@@ -81,11 +123,11 @@ class Gearbox(Params):
         shift_down_rpm: shift down below this engine speed, rpm.
     """
 
-    ratios: list[float] = Field(min_length=1)
-    final_drive: float = Field(gt=0.0)
+    ratios: list[Annotated[float, _RATIO]] = Field(min_length=1)
+    final_drive: Annotated[float, Field(gt=0.0), _RATIO]
     efficiency: float = Field(0.9, gt=0.0, le=1.0)
-    shift_up_rpm: float = Field(gt=0.0)
-    shift_down_rpm: float = Field(gt=0.0)
+    shift_up_rpm: Annotated[float, Field(gt=0.0), _RPM]
+    shift_down_rpm: Annotated[float, Field(gt=0.0), _RPM]
 
     @model_validator(mode="after")
     def _check(self) -> Gearbox:
@@ -96,7 +138,7 @@ class Gearbox(Params):
         return self
 
 
-class Brakes(Params):
+class Brakes(_Physical):
     """Brakes.
 
     Args:
@@ -104,11 +146,15 @@ class Brakes(Params):
         front_share: fraction of it on the front axle, 0-1.
     """
 
-    max_force_n: float = Field(gt=0.0)
+    max_force_n: Annotated[float, Field(gt=0.0), _within(0.0, 1e7, "a loaded road train brakes with ~1e6 N")]
     front_share: float = Field(0.6, ge=0.0, le=1.0)
 
 
-class Steering(Params):
+# A first-order lag, s: no car's actuator takes 10 s.
+_LAG = _within(0.0, 10.0, "no car's actuator lags 10 s")
+
+
+class Steering(_Physical):
     """Steering actuator: the road wheel angle follows the command through a rate limit and a first-order lag.
 
     Args:
@@ -118,11 +164,15 @@ class Steering(Params):
     """
 
     max_angle_deg: float = Field(gt=0.0, le=60.0)
-    max_rate_deg_s: float = Field(gt=0.0)
-    time_constant_s: float = Field(0.05, ge=0.0)
+    max_rate_deg_s: Annotated[float, Field(gt=0.0), _within(0.0, 1e4, "10,000 deg/s: full lock in a few ms")]
+    time_constant_s: Annotated[float, _LAG] = 0.05
 
 
-class Aero(Params):
+# Aerodynamic areas, m^2: a bus's drag area is ~6.
+_AREA = _within(0.0, 100.0, "a bus's drag area is ~6 m^2")
+
+
+class Aero(_Physical):
     """Aerodynamics.
 
     Args:
@@ -131,12 +181,16 @@ class Aero(Params):
         air_density: kg/m^3.
     """
 
-    drag_area_m2: float = Field(ge=0.0)
-    lift_area_m2: float = Field(0.0, ge=0.0)
-    air_density: float = Field(1.225, gt=0.0)
+    drag_area_m2: Annotated[float, _AREA]
+    lift_area_m2: Annotated[float, _AREA] = 0.0
+    air_density: Annotated[float, Field(gt=0.0), _within(0.0, 10.0, "sea-level air is 1.225 kg/m^3")] = 1.225
 
 
-class VehicleParams(Params):
+# Body and chassis lengths, m: a 1/64 model car to a 25 m road train.
+_LENGTH = _within(0.02, 50.0, "a 1/64 model car to a road train")
+
+
+class VehicleParams(_Physical):
     """Everything a backend needs to simulate one car.
 
     Args:
@@ -176,15 +230,15 @@ class VehicleParams(Params):
     name: str
     description: str = ""
     based_on: str = ""
-    mass_kg: float = Field(gt=0.0)
+    mass_kg: Annotated[float, _within(0.05, 1e6, "a 50 g model car to a 1,000 t mining truck")]
     yaw_inertia_kgm2: float = Field(gt=0.0)
-    wheelbase_m: float = Field(gt=0.0)
+    wheelbase_m: Annotated[float, _LENGTH]
     cg_to_front_m: float = Field(gt=0.0)
-    cg_height_m: float = Field(gt=0.0)
-    track_m: float = Field(gt=0.0)
-    length_m: float = Field(gt=0.0)
-    width_m: float = Field(gt=0.0)
-    wheel_radius_m: float = Field(gt=0.0)
+    cg_height_m: Annotated[float, Field(gt=0.0), _within(0.0, 10.0, "no road vehicle's centre of mass is 10 m up")]
+    track_m: Annotated[float, _LENGTH]
+    length_m: Annotated[float, _LENGTH]
+    width_m: Annotated[float, _LENGTH]
+    wheel_radius_m: Annotated[float, _within(0.005, 5.0, "a model car's 5 mm to a mining truck's 2 m")]
     drive: Literal["front", "rear", "all"] = "rear"
     rolling_resistance: float = Field(0.012, ge=0.0, le=0.1)
     tyres: Tyres = Tyres()
@@ -193,9 +247,11 @@ class VehicleParams(Params):
     brakes: Brakes
     steering: Steering
     aero: Aero
-    throttle_time_constant_s: float = Field(0.05, ge=0.0)
-    brake_time_constant_s: float = Field(0.05, ge=0.0)
-    max_speed_mps: float | None = Field(None, gt=0.0)
+    throttle_time_constant_s: Annotated[float, _LAG] = 0.05
+    brake_time_constant_s: Annotated[float, _LAG] = 0.05
+    max_speed_mps: Annotated[float, Field(gt=0.0), _within(0.0, 1000.0, "the land speed record is 341 m/s")] | None = (
+        None
+    )
     pybullet_urdf: str | None = None
     beamng_model: str | None = None
     beamng_config: str | None = None
@@ -206,6 +262,26 @@ class VehicleParams(Params):
             raise ValueError("cg_to_front_m must be smaller than wheelbase_m")
         if self.engine.redline_rpm < self.gearbox.shift_up_rpm:
             raise ValueError("gearbox.shift_up_rpm must not exceed engine.redline_rpm")
+        power = 1e3 * self.engine.max_power_kw / self.mass_kg
+        if power > _MAX_POWER_PER_KG:
+            raise ValueError(
+                f"engine.max_power_kw / mass_kg is {power:.3g} W/kg, above {_MAX_POWER_PER_KG:g} (a top-fuel dragster "
+                "has ~8,000): is the mass in kg and the power in kW?"
+            )
+        brake_g = self.brakes.max_force_n / (self.mass_kg * GRAVITY)
+        if brake_g > _MAX_BRAKE_G:
+            raise ValueError(
+                f"brakes.max_force_n is {brake_g:.3g} g of the car's weight, above {_MAX_BRAKE_G:g} g (a Formula 1 car "
+                "peaks at ~6 g): is the mass in kg and the force in N?"
+            )
+        gyration = math.sqrt(self.yaw_inertia_kgm2 / self.mass_kg) / self.length_m
+        low, high = _GYRATION_PER_LENGTH
+        if not low <= gyration <= high:
+            raise ValueError(
+                f"yaw_inertia_kgm2 {self.yaw_inertia_kgm2:g} does not fit mass_kg {self.mass_kg:g} and length_m "
+                f"{self.length_m:g}: its radius of gyration sqrt(I/m) is {gyration:.3g} body lengths, outside "
+                f"[{low:g}, {high:g}] (a car has ~0.3; about mass_kg x cg_to_front_m x cg_to_rear_m)"
+            )
         return self
 
     def physics_dump(self) -> str:
@@ -221,14 +297,10 @@ class VehicleParams(Params):
     def gearing_top_speed_mps(self) -> float:
         """Speed at the redline in top gear, or the governor if lower, m/s: no car of these params goes faster
         on the flat (drag usually stops it earlier)."""
-        import math
-
         top = self.engine.redline_rpm * 2 * math.pi / 60 * self.wheel_radius_m
         top /= self.gearbox.ratios[-1] * self.gearbox.final_drive
         return min(top, self.max_speed_mps or math.inf)
 
     @property
     def max_steer_rad(self) -> float:
-        import math
-
         return math.radians(self.steering.max_angle_deg)
