@@ -57,7 +57,7 @@ def non_finite_action(actions: np.ndarray, limit: int = 3) -> ActionError:
     """
     batch = np.asarray(actions, dtype=np.float64).reshape(len(actions), -1)
     bad = np.flatnonzero(~np.isfinite(batch).all(axis=1))
-    shown = "; ".join(f"car {int(i)}: {np.array2string(batch[i], separator=', ')}" for i in bad[:limit])
+    shown = "; ".join(f"car {int(i)}: [{', '.join(f'{v:g}' for v in batch[i])}]" for i in bad[:limit])
     more = f" and {bad.size - limit} more cars" if bad.size > limit else ""
     return ActionError(
         f"action not finite (NaN or infinite) for {shown}{more}; actions must be finite numbers (a policy that "

@@ -17,7 +17,7 @@ import numpy as np
 
 from racekit.core.errors import TrackError
 from racekit.tracks.repair import RouteRepairWarning, close_open_route, drop_repeated_rows, repair_route
-from racekit.tracks.track import Track, signed_area
+from racekit.tracks.track import MAX_COORDINATE_M, Track, signed_area
 
 TrackFormat = Literal["auto", "deepracer", "tum"]
 
@@ -132,6 +132,13 @@ def load_deepracer(
     row = _first_bad_row(data)
     if row is not None:
         raise _fail(path, f"NaN or infinite value in row {row}")
+    far = np.flatnonzero(np.abs(data).max(axis=1) > MAX_COORDINATE_M)
+    if far.size:  # before any repair: one made at 1e12 m would only measure float rounding
+        raise _fail(
+            path,
+            f"row {int(far[0])} has a coordinate of {float(np.abs(data[far[0]]).max()):.3g} m, more than "
+            f"{MAX_COORDINATE_M:g} m (10,000 km) from the origin; give metres relative to the track",
+        )
     notes: list[str] = []
     repeats = _repeated_rows(data[:, 0:2])
     if repeats.size and 2 * repeats.size >= len(data) - 1:
