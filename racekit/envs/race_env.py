@@ -122,6 +122,8 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._renderer.frame(float(snap.x[0]), float(snap.y[0]), float(snap.yaw[0]), speed, text)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One action period. Raises :class:`~racekit.core.errors.ActionError` (car 0) for a NaN or infinite
+        action, before the car moves (:meth:`RaceCore.step`)."""
         result = self.core.step(np.asarray(action)[None])
         info = self._info()
         if result.reason[0]:

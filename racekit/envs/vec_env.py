@@ -43,6 +43,8 @@ class RaceVecEnv(VecEnv):
         self._actions = actions
 
     def step_wait(self) -> VecEnvStepReturn:
+        """Step every car; a NaN or infinite action raises :class:`~racekit.core.errors.ActionError` naming the car,
+        before any car moves (:meth:`RaceCore.step`: one check of the whole batch)."""
         assert self._actions is not None
         result = self.core.step(self._actions)
         done = result.terminated | result.truncated
