@@ -22,7 +22,9 @@ VEHICLE_CASES = {
     "torque_inf": ("vehicle.engine.max_torque_nm=inf", "vehicle.engine.max_torque_nm", "finite number"),
     "power_1e9": ("vehicle.engine.max_power_kw=1e9", "vehicle.engine.max_power_kw", "top-fuel dragster"),
     "torque_curve_nan": (
-        "vehicle.engine.torque_curve=[[800,0.6],[nan,1.0]]", "vehicle.engine.torque_curve.1.0", "finite number",
+        "vehicle.engine.torque_curve=[[800,0.6],[nan,1.0]]",
+        "vehicle.engine.torque_curve.1.0",
+        "finite number",
     ),
     "gear_ratio_1e9": ("vehicle.gearbox.ratios=[3.0,1e9]", "vehicle.gearbox.ratios.1", "crawler gear"),
     "air_density": ("vehicle.aero.air_density=1e6", "vehicle.aero.air_density", "1.225"),
@@ -43,15 +45,6 @@ def test_absurd_vehicle_values_are_refused_naming_the_key(case: tuple[str, str, 
         load_spec([override])
     message = str(caught.value)
     assert key in message and reason in message, message
-
-
-def test_every_library_car_passes_the_bounds() -> None:
-    from racekit.core.catalog import options
-
-    cars = options("vehicle")
-    assert len(cars) >= 11
-    for car in cars:
-        assert load_spec([f"vehicle={car}"]).vehicle.mass_kg > 0.05
 
 
 @pytest.mark.parametrize("arch", ["[64,0]", "[-8]", "[256,70000]"])

@@ -11,9 +11,10 @@ from racekit.core.errors import ConfigError
 from racekit.run.evaluate_args import model_path, parse_bool
 from racekit.run.rundir import RunDir
 
+SPELLINGS = [("true", True), ("Yes", True), ("1", True), ("on", True), ("false", False), ("NO", False), ("0", False)]
 
-@pytest.mark.parametrize(("text", "expected"), [("true", True), ("Yes", True), ("1", True), ("on", True),
-                                               ("false", False), ("NO", False), ("0", False), (" off ", False)])  # fmt: skip
+
+@pytest.mark.parametrize(("text", "expected"), [*SPELLINGS, (" off ", False)])
 def test_boolean_spellings(text: str, expected: bool) -> None:
     assert parse_bool("gif", text) is expected
 
