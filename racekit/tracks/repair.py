@@ -166,10 +166,10 @@ def repair_route(data: np.ndarray) -> tuple[np.ndarray, list[str]]:
 
     In turn: inner and outer columns swapped for the whole file (the inner border outside the loop) are swapped
     back; border points on the wrong side of the centre line or on it (a pinch) are moved out to the width of the
-    rows either side; a border that runs backwards (wider than the bend's radius on its inside, so it folds over
-    itself) is rebuilt from the centre line inside the bend radius there; where the borders still cross (themselves
-    or each other), the border points around the crossing are rebuilt from the centre line at their own widths, kept
-    inside the bend radius. Rows that need no
+    rows either side; where the borders still cross (themselves or each other), the border points around the
+    crossing are rebuilt from the centre line at their own widths, kept inside the bend radius; last, a border that
+    runs backwards against the centre line (a road wider than the bend's radius on its inside folds over itself
+    inside a valid polygon) is rebuilt the same way there. Rows that need no
     repair are left exactly as they are.
 
     Args:
@@ -204,12 +204,13 @@ def repair_route(data: np.ndarray) -> tuple[np.ndarray, list[str]]:
                 f"{name} border ({side} of the centre line) {_rows(fix)}: on the centre line or across it; moved out "
                 "to the width of the rows either side"
             )
-    folds = _mend_folds(body, normals, kappa, left_col, right_col, rows)
-    if folds:
-        notes.append(folds)
     crossing = _mend_crossings(body, normals, kappa, left_col, right_col, rows)
     if crossing:
         notes.append(crossing)
+    # Last: a fold inside a valid polygon is what the crossing repair cannot see.
+    folds = _mend_folds(body, normals, kappa, left_col, right_col, rows)
+    if folds:
+        notes.append(folds)
     data[:-1] = body
     data[-1] = data[0]
     return data, notes
@@ -239,8 +240,8 @@ def _mend_folds(
         return None
     where = " and ".join(f"{name} border {_rows(sorted(found))}" for name, found in sorted(moved.items()))
     return (
-        f"the road was wider than the bend's radius ({where} ran backwards, folding the road over itself); "
-        "rebuilt from the centre line inside the bend radius"
+        f"{where} ran backwards against the centre line (the road was wider than the bend's radius there and "
+        "folded over itself); rebuilt from the centre line inside the bend radius"
     )
 
 

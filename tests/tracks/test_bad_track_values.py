@@ -60,7 +60,8 @@ def test_a_deepracer_route_wider_than_its_bend_is_repaired(tmp_path: Path) -> No
     rows = np.column_stack([points, points + 4.0 * inward, points - 0.5 * inward])  # inner border 1 m past the centre
     rows = np.vstack([rows, rows[:1]])
     np.save(tmp_path / "wide.npy", rows)
-    with pytest.warns(RouteRepairWarning, match=r"wide\.npy: repaired on load: the road was wider than the bend's"):
+    note = r"wide\.npy: repaired on load: inner border rows 0, 1, .* ran backwards .*wider than the bend's radius"
+    with pytest.warns(RouteRepairWarning, match=note):
         track = load_track_file(tmp_path / "wide.npy")
     assert folded_segments(track.centre, track.left_edge).size == 0
     assert track.w_left == pytest.approx(np.full(80, 0.9 * 3.0), rel=0.01)  # rebuilt at 0.9 of the radius
