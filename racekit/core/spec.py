@@ -53,6 +53,8 @@ class Budget(Section):
             raise ValueError("must be a whole number of steps, not a boolean")
         if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
             raise ValueError("must be a whole number of steps")
+        if isinstance(value, float) and value > MAX_BUDGET_STEPS:  # before pydantic's "exceeded maximum size"
+            raise ValueError(f"must be at most {MAX_BUDGET_STEPS:.0e} steps (11 days at a million steps a second)")
         return value
 
 
