@@ -321,6 +321,8 @@ def evaluate_command(args: list[str]) -> int:
     # `racekit list` must not load.
     from racekit.components.algos import ALGOS
     from racekit.envs.core import build_track
+    from racekit.run.evaluate_args import model_path as checked_model_path
+    from racekit.run.evaluate_args import parse_bool
     from racekit.run.evaluation import evaluate_model, format_episodes, format_summary, model_policy
     from racekit.run.figures import plot_training, plot_training_stages
     from racekit.run.gif import record_lap
@@ -339,11 +341,14 @@ def evaluate_command(args: list[str]) -> int:
         model_names = [requested or ("best" if run.best.exists() else "final")]
     zoom = _parse_zoom(options.get("zoom", ""))
     episodes = options.get("episodes")
+    gif = parse_bool("gif", options.get("gif", "false"))  # a bad value fails before any lap is driven
+    for name in model_names:
+        checked_model_path(run, name)
     for model_name in model_names:
         for overrides in override_sets:
             extra = [*overrides, *([f"eval.episodes={episodes}"] if episodes else [])]
             spec, _ = _load_run(run, extra)
-            model_path = run.model(model_name)
+            model_path = checked_model_path(run, model_name)
             if not model_path.exists():
                 available = run.saved_models()
                 raise CheckpointError(f"{model_path}: no such model. Available: {', '.join(available) or 'none'}")
@@ -362,7 +367,7 @@ def evaluate_command(args: list[str]) -> int:
             )
             print(format_summary(summary))
             print(format_episodes(summary))
-            if options.get("gif", "false").lower() in ("true", "1", "yes"):
+            if gif:
                 lap = record_lap(spec, model_policy(model, spec.eval.deterministic), out.gif, track=track)
                 print(f"lap GIF: {out.gif} ({lap['frames']} frames)")
             print(f"summary: {out.summary}  figures: {out.path_figure}, {out.path_zoom_figure}\n")

@@ -196,6 +196,10 @@ def test_evaluate_on_another_vehicle(tmp_path: Path) -> None:
     assert summary["vehicle"] == "bastion" and summary["episodes"] == 2
     bad = run_racekit("evaluate", str(run), "model=stage_9", cwd=tmp_path)
     assert bad.returncode == 2 and "stage_9" in bad.stderr and "stage_0" in bad.stderr
+    # A model named by a path out of the run, and a gif= that is not a boolean: exit 2 before any lap, no traceback.
+    for arg, expected in (("model=../../x", "not a path"), ("gif=maybe", "not a boolean")):
+        bad = run_racekit("evaluate", str(run), arg, cwd=tmp_path)
+        assert bad.returncode == 2 and expected in bad.stderr and "Traceback" not in bad.stderr, bad.stderr
 
 
 def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
