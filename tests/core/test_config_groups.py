@@ -3,6 +3,7 @@ builds its environment (one car and a batched VecEnv) and constructs (not trains
 
 from __future__ import annotations
 
+import importlib.util
 from importlib.resources import files
 
 import gymnasium
@@ -12,7 +13,7 @@ import pytest
 from racekit.components.algos import ALGOS
 from racekit.core.catalog import GROUPS, options
 from racekit.core.config import compose, load_spec, to_container
-from racekit.core.errors import RacekitError
+from racekit.core.errors import ConfigError, RacekitError
 from racekit.envs import RaceEnv, RaceVecEnv
 from racekit.run.runner import make_model
 
@@ -29,6 +30,10 @@ REQUIRED_EXTRA = {
 # building their env is a RacekitError (exit 2) saying what to install or start; tests/backends/test_beamng_sim.py
 # builds and steps it where BNG_HOME points at BeamNG.tech.
 EXTERNAL = {("backend", "beamng"): ["backend.launch=false"]}
+
+# Options whose learner is an optional extra (`racekit[sbx]`, JAX, not in `dev`): without it, building the model is
+# a ConfigError (exit 2) naming the extra; tests/components/test_sbx_algos.py trains them where sbx is installed.
+OPTIONAL_LEARNER = {("algo", "sbx_sac"), ("algo", "sbx_crossq")}
 
 ALL_OPTIONS = [(o.group, o.name) for o in options()]
 
@@ -82,6 +87,11 @@ def test_option_composes_validates_and_builds(group: str, name: str) -> None:
     assert np.isfinite(reward) and env.observation_space.contains(obs)
     venv = RaceVecEnv(spec, n_envs=2, seed=0)
     venv.reset()
+    if (group, name) in OPTIONAL_LEARNER and importlib.util.find_spec("sbx") is None:
+        with pytest.raises(ConfigError, match=r"pip install 'racekit\[sbx\]'") as missing:
+            ALGOS.get(spec.algo.type).factory(spec.algo.params)
+        assert missing.value.exit_code == 2
+        return
     entry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
     model = make_model(spec, entry, venv, total_steps=1000)
     assert model.observation_space.shape == env.observation_space.shape
