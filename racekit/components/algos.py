@@ -82,6 +82,9 @@ class OffPolicyParams(CommonParams):
         tau: soft target update coefficient.
         train_freq: update the model every this many steps.
         gradient_steps: gradient steps per update (-1: as many as steps collected).
+        n_step: the critic's target sums this many rewards before bootstrapping (SB3's ``NStepReplayBuffer``;
+            1 = one-step TD, SB3's default). Longer targets carry a lap's outcome back to the braking point in
+            fewer gradient steps.
     """
 
     buffer_size: int = Field(1_000_000, ge=1)
@@ -90,6 +93,7 @@ class OffPolicyParams(CommonParams):
     tau: float = Field(0.005, gt=0.0, le=1.0)
     train_freq: int = Field(1, ge=1)
     gradient_steps: int = Field(1, ge=-1)
+    n_step: int = Field(1, ge=1, le=100)
 
 
 class SACParams(OffPolicyParams):
@@ -166,10 +170,15 @@ class AlgoEntry:
     off_policy: bool
 
     def kwargs(self, params: CommonParams, n_actions: int, total_steps: int) -> dict[str, Any]:
-        kw = params.model_dump(exclude={"policy", "policy_kwargs", "action_noise_std"})
+        kw = params.model_dump(exclude={"policy", "policy_kwargs", "action_noise_std", "n_step"})
         kw["policy_kwargs"] = params.policy_kwargs.to_sb3()
         if isinstance(params, OffPolicyParams):
             kw["buffer_size"] = max(1, min(params.buffer_size, total_steps))
+            if params.n_step > 1:
+                from stable_baselines3.common.buffers import NStepReplayBuffer  # on call, as SB3 itself
+
+                kw["replay_buffer_class"] = NStepReplayBuffer
+                kw["replay_buffer_kwargs"] = {"n_steps": params.n_step, "gamma": params.gamma}
         if isinstance(params, TD3Params) and params.action_noise_std > 0:
             from stable_baselines3.common.noise import NormalActionNoise  # on call: SB3 loads with the model
 

@@ -185,6 +185,8 @@ def make_model(
     if demos is not None:
         if not entry.off_policy:
             raise ConfigError(f"demo={spec.demo.source}: demonstrations need an off-policy algorithm (sac, td3)")
+        if "replay_buffer_class" in kwargs:
+            raise ConfigError(f"demo={spec.demo.source}: demonstrations are one-step transitions; set algo.n_step=1")
         kwargs["replay_buffer_class"] = DemoReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"demonstrations": demos, "share": spec.demo.share}
     return entry.cls(spec.algo.params.policy, env, seed=spec.seed, device=spec.device, **kwargs)

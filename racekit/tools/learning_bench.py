@@ -1,7 +1,8 @@
 """``racekit bench learning``: how fast presets learn to lap near the limit, over seeds, in wall time and env steps.
 
 Each preset trains once per seed, ``jobs`` runs at a time (default one; each run takes one core: at most one job
-per core), for a fixed wall-clock budget (``budget.wall_s``), with a lap selection every ``select_every`` env steps. The
+per core), for a fixed wall-clock budget (``budget.wall_s``), with a lap selection every ``every`` env steps (default:
+each preset's own ``eval.select_every_steps``, so 256 PPO cars are not stopped every few hundredths of a second). The
 selection laps are the learning curve: the ratio of the best deterministic lap from rest so far to ``T_ref``, the
 lap the run would keep (:class:`racekit.run.runner.BestLap`). The benchmark writes, into ``out``:
 
@@ -76,11 +77,13 @@ def preset_overrides(name: str) -> list[str]:
     return base + parts[1:]
 
 
-def _train(preset: str, seed: int, out: Path, wall_s: float, track: str | None, every: int, extra: list[str]) -> Path:
+def _train(
+    preset: str, seed: int, out: Path, wall_s: float, track: str | None, every: int | None, extra: list[str]
+) -> Path:
     run_dir = out / "runs" / preset / f"seed{seed}"
     overrides = [
         *preset_overrides(preset), *([f"track={track}"] if track else []), f"seed={seed}", f"budget.wall_s={wall_s}",
-        f"eval.select_every_steps={every}", "log.tensorboard=false", "log.progress_bar=false",
+        *([f"eval.select_every_steps={every}"] if every else []), "log.tensorboard=false", "log.progress_bar=false",
         f"hydra.run.dir={run_dir}", *extra,
     ]  # fmt: skip
     if (RunDir(run_dir).eval.summary).exists():
@@ -249,7 +252,7 @@ def _load() -> str:
 
 
 def main(args: list[str]) -> int:
-    """``racekit bench learning [presets=a,b] [seeds=3] [wall_s=900] [track=NAME] [every=2000] [jobs=1] [out=DIR]
+    """``racekit bench learning [presets=a,b] [seeds=3] [wall_s=900] [track=NAME] [every=STEPS] [jobs=1] [out=DIR]
     [OVERRIDES]``: every other ``KEY=VALUE`` is an override of every run; ``jobs`` runs side by side (at most one
     per core: each takes one core)."""
     options: dict[str, str] = {}
@@ -266,10 +269,10 @@ def main(args: list[str]) -> int:
     try:
         seeds = int(options.get("seeds", "3"))
         wall_s = float(options.get("wall_s", "900"))
-        every = int(options.get("every", "2000"))
+        every = int(options["every"]) if options.get("every") else None
     except ValueError as exc:
         raise ConfigError(f"racekit bench learning: seeds, wall_s and every must be numbers ({exc})") from None
-    if seeds < 1 or wall_s <= 0 or every < 1:
+    if seeds < 1 or wall_s <= 0 or (every is not None and every < 1):
         raise ConfigError("racekit bench learning: seeds >= 1, wall_s > 0 and every >= 1")
     presets = [p for p in options.get("presets", "default,racing,thesis").split(",") if p]
     track = options.get("track", "oval") or None
@@ -287,7 +290,9 @@ def main(args: list[str]) -> int:
     if jobs < 1:
         raise ConfigError("racekit bench learning: jobs >= 1")
     runs = [(preset, seed) for preset in presets for seed in range(seeds)]
-    # Side by side only as many as there are cores for: each run takes one torch and one numba thread.
+    # Side by side, each run gets one numba thread (unless told otherwise), so runs do not fight over the cores.
+    if jobs > 1 and not any(arg.startswith("threads.numba=") for arg in extra):
+        extra = [*extra, "threads.numba=1"]
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         dirs = list(pool.map(lambda run: _train(run[0], run[1], out, wall_s, track, every, extra), runs))
     results = [_read(preset, seed, run_dir) for (preset, seed), run_dir in zip(runs, dirs, strict=True)]

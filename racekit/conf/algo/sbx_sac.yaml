@@ -10,6 +10,7 @@ tau: 0.005
 gamma: 0.99
 train_freq: 1
 gradient_steps: 1
+n_step: 1
 ent_coef: auto
 target_entropy: auto
 policy_delay: 1

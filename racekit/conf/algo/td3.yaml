@@ -9,6 +9,7 @@ tau: 0.005
 gamma: 0.99
 train_freq: 1
 gradient_steps: 1
+n_step: 1
 policy_delay: 2
 target_policy_noise: 0.2
 target_noise_clip: 0.5
