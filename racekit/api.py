@@ -31,7 +31,7 @@ from racekit.components.terminations import TERMINATIONS, Termination
 from racekit.core.config import load_spec
 from racekit.core.errors import CheckpointError, ConfigError, PluginError, RacekitError, TrackError
 from racekit.core.registry import NoParams, Params, Registry
-from racekit.core.spec import ExperimentSpec
+from racekit.core.spec import ExperimentSpec, validate_config
 from racekit.envs.core import build_track
 from racekit.run.rundir import RunDir
 from racekit.run.summary import EvalSummary, read_summary
@@ -87,4 +87,5 @@ __all__ = [
     "racekit_main",
     "read_summary",
     "signed_area",
+    "validate_config",
 ]

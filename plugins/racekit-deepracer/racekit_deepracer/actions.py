@@ -17,7 +17,9 @@ from gymnasium import spaces
 from pydantic import Field, model_validator
 
 from racekit.api import ACTIONS, GRAVITY, ActionMap, Controls, Params, World
+from racekit_deepracer.modelfiles import write_model_files
 from racekit_deepracer.params import Commanded, Session
+from racekit_deepracer.simtrace import run_dir
 
 #: What the simulator clips the commands to before sending them (rollout_agent_ctrl.py).
 SPEED_CLIP = (0.1, 4.0)
@@ -151,13 +153,23 @@ class DiscreteActions(DeepRacerActionMap):
         return value[:, 0], value[:, 1], [str(int(i)) for i in index]
 
 
+def _write_model_files() -> None:
+    """Under ``racekit train``, the run's DeepRacer model files (a run with these actions but another reward has no
+    sim trace, yet its model folder describes it)."""
+    run = run_dir()
+    if run is not None:
+        write_model_files(run)
+
+
 @ACTIONS.register("deepracer_continuous", ContinuousParams)
 def deepracer_continuous(params: ContinuousParams, world: World, n: int) -> ActionMap:
     """DeepRacer continuous: Box(2) [steering, speed] scaled to the steering and speed ranges."""
+    _write_model_files()
     return ContinuousActions(params, world, n)
 
 
 @ACTIONS.register("deepracer_discrete", DiscreteParams)
 def deepracer_discrete(params: DiscreteParams, world: World, n: int) -> ActionMap:
     """DeepRacer discrete: Discrete(K) over a list of (steering_angle, speed) pairs."""
+    _write_model_files()
     return DiscreteActions(params, world, n)

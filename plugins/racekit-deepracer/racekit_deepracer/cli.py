@@ -10,12 +10,11 @@
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
 import time
 from pathlib import Path
 
-from racekit.api import RacekitError, RunDir
+from racekit.api import ConfigError, RacekitError
 
 #: What every DeepRacer run uses: the car, 15 Hz, DeepRacer's episodes, racekit's LiDAR observation.
 DEEPRACER_SETUP = [
@@ -44,13 +43,19 @@ def _train(args: argparse.Namespace) -> int:
     for note in imported.notes:
         print(f"  - {note}")
     print(f"  (recorded in {write_notes(run_dir, metadata, hyper, imported)})", flush=True)
-    # deepracer-utils finds the model's files beside the sim trace (RUN_DIR/deepracer/model, /ip).
-    for source, target in ((metadata, "model/model_metadata.json"), (hyper, "ip/hyperparameters.json")):
-        if source is not None:
-            (RunDir(run_dir).deepracer / target).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(source, RunDir(run_dir).deepracer / target)
+    # The run writes the model's files as it used them (RUN_DIR/deepracer/model, /ip); its sim trace is cut into
+    # the file's iterations where the reward is one deepracer term the user left at its default.
+    per_iteration = [f"reward.episodes_per_iteration={imported.episodes_per_iteration}"]
+    deepracer_terms = [c for c in probe.reward.values() if c.type == "deepracer"]
+    if len(probe.reward) != 1 or not deepracer_terms or any("episodes_per_iteration" in o for o in user):
+        per_iteration = []
+    else:
+        try:  # a one-term reward given as a mapping names its key reward.NAME.episodes_per_iteration instead
+            load_spec([*DEEPRACER_SETUP, *imported.overrides, *per_iteration, *_no_hydra(user)])
+        except ConfigError:
+            per_iteration = []
     extra = [] if run_dirs else [f"hydra.run.dir={run_dir}"]
-    return racekit_main(["train", *DEEPRACER_SETUP, *imported.overrides, *user, *extra])
+    return racekit_main(["train", *DEEPRACER_SETUP, *imported.overrides, *per_iteration, *user, *extra])
 
 
 def _no_hydra(overrides: list[str]) -> list[str]:

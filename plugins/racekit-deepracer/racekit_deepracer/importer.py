@@ -120,10 +120,12 @@ class Imported:
     Args:
         overrides: racekit Hydra overrides.
         notes: one line per DeepRacer key without an exact SB3/racekit equivalent: what racekit did instead.
+        episodes_per_iteration: ``num_episodes_between_training`` (the sim trace's iterations).
     """
 
     overrides: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    episodes_per_iteration: int = 20
 
 
 def _read(path: Path) -> dict[str, Any]:
@@ -230,7 +232,7 @@ def overrides_from_files(
         raise ConfigError(f"{metadata_path}: training_algorithm: expected 'clipped_ppo' or 'sac', got {algorithm!r}")
 
     lap = episode_steps(track_length_m, speed_low, speed_high)
-    episodes = int(hyper["num_episodes_between_training"])
+    episodes = result.episodes_per_iteration = int(hyper["num_episodes_between_training"])
     n_steps, batch = rollout_and_batch(episodes, lap, int(hyper["batch_size"]))
     common = [f"algo.learning_rate={hyper['lr']}", f"algo.gamma={hyper['discount_factor']}"]
     if algorithm == "clipped_ppo":

@@ -30,6 +30,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from racekit.api import REWARDS, RacekitError, RewardTerm, StepContext, TermParams, World
+from racekit_deepracer.modelfiles import write_model_files
 from racekit_deepracer.params import Session
 from racekit_deepracer.simtrace import SimTraceWriter, run_dir
 
@@ -51,8 +52,9 @@ class DeepRacerRewardParams(TermParams):
         sample: instead of ``file``, one of the shipped functions: ex1..ex4 (the article's), follow_centerline,
             stay_inside_borders, prevent_zigzag (AWS's examples).
         when: DeepRacer uses the function's value on every step, the terminal one included (``always``).
-        simtrace: under ``racekit train``, write DeepRacer sim-trace logs in ``RUN_DIR/deepracer/``
-            (:mod:`racekit_deepracer.simtrace`).
+        simtrace: under ``racekit train``, write DeepRacer's sim traces, logs and ``TrainingMetrics.json`` in
+            ``RUN_DIR/deepracer/`` (:mod:`racekit_deepracer.simtrace`); the model's ``model_metadata.json`` and
+            ``hyperparameters.json`` are written either way (:mod:`racekit_deepracer.modelfiles`).
         episodes_per_iteration: training episodes per sim-trace CSV (DeepRacer's num_episodes_between_training).
     """
 
@@ -187,7 +189,10 @@ def deepracer(params: DeepRacerRewardParams, world: World) -> RewardTerm:
     # now so that a broken file stops the run before anything is built.
     fns = [load_reward_function(path)]
     session = Session.of(world)
-    root = run_dir() if params.simtrace else None
+    run = run_dir()
+    files = write_model_files(run) if run is not None else None
+    root = run if params.simtrace else None
+    header = files.log_header if files is not None else ""
     writers: dict[bool, SimTraceWriter] = {}
 
     def term(ctx: StepContext) -> np.ndarray:
@@ -205,7 +210,9 @@ def deepracer(params: DeepRacerRewardParams, world: World) -> RewardTerm:
             evaluation = world.shared.get("stage", {}).get("random_start") is None
             writer = writers.get(evaluation)
             if writer is None:
-                writer = writers[evaluation] = SimTraceWriter(root.deepracer, evaluation, params.episodes_per_iteration)
+                writer = writers[evaluation] = SimTraceWriter(
+                    root.deepracer, evaluation, params.episodes_per_iteration, header
+                )
             writer.record(ctx, batch, out)
         return out
 

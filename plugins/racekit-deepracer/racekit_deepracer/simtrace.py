@@ -7,10 +7,14 @@ folder, so ``DeepRacerLog(model_folder="RUN_DIR/deepracer")`` finds it):
   names; an iteration is ``episodes_per_iteration`` episodes (DeepRacer: ``num_episodes_between_training``, 20);
 - ``evaluation-{YYYYmmddHHMMSS}/evaluation-simtrace/0-iteration.csv``: the evaluation laps (episodes from the start
   line: the lap selection and the final evaluation), one folder per evaluation env;
-- ``simulation.log``: the same steps as ``SIM_TRACE_LOG:`` lines, all 19 fields (what the console's simulation
-  log holds).
+- ``logs/training/training-{YYYYmmddHHMMSS}-racekit-robomaker.log``: the training steps as ``SIM_TRACE_LOG:`` lines
+  (all 19 fields) after the hyperparameters, action space and sensors, as DeepRacer's training log has them; no
+  evaluation step is in it (DeepRacer logs only training steps there either);
+- ``logs/evaluation/evaluation-{YYYYmmddHHMMSS}-racekit-robomaker.log``: each evaluation env's steps, likewise;
+- ``metrics/TrainingMetrics.json``: one record per episode, training and evaluation (:mod:`racekit_deepracer.metrics`).
 
-Rows are written when an episode ends, so a file only ever holds whole episodes.
+Rows are written when an episode ends, so a file only ever holds whole episodes. A resumed run goes on numbering
+training episodes after the last one in ``TrainingMetrics.json``.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from racekit.api import RunDir, StepContext
+from racekit_deepracer.metrics import TrainingMetricsFile, metrics_file
 from racekit_deepracer.params import StepParams
 
 FIELDS = [
@@ -56,26 +61,52 @@ def closest_waypoint(params: StepParams, i: int) -> int:
     return prev if d_prev <= d_next else nxt
 
 
+def _stamp(moment: float) -> str:
+    return time.strftime("%Y%m%d%H%M%S", time.localtime(moment))
+
+
+def _evaluation_stamp(root: Path) -> str:
+    """A 14-digit timestamp no evaluation folder of ``root`` has yet (a second later while one has it)."""
+    moment = time.time()
+    while (root / f"evaluation-{_stamp(moment)}").exists():
+        moment += 1.0
+    return _stamp(moment)
+
+
+def _training_log(root: Path) -> Path:
+    """The training log of ``root``: the one already there (a resumed run appends to it), else a new name."""
+    folder = root / "logs" / "training"
+    found = sorted(folder.glob("*-robomaker.log"))
+    return found[0] if found else folder / f"training-{_stamp(time.time())}-racekit-robomaker.log"
+
+
 class SimTraceWriter:
-    """Buffers each car's episode and appends it to its iteration's CSV and to ``simulation.log`` when it ends.
+    """Buffers each car's episode and, when it ends, appends it to its sim-trace CSV, its log and the metrics.
 
     Args:
         root: the model folder (``RUN_DIR/deepracer``).
         evaluation: write an evaluation trace (episodes from the start line) instead of a training one.
         episodes_per_iteration: episodes per training CSV.
+        log_header: the lines a new log starts with (hyperparameters, action space, sensors).
     """
 
-    def __init__(self, root: Path, evaluation: bool, episodes_per_iteration: int = 20) -> None:
+    def __init__(self, root: Path, evaluation: bool, episodes_per_iteration: int = 20, log_header: str = "") -> None:
         self.root = root
         self.evaluation = evaluation
         self.per_iteration = episodes_per_iteration
-        self.folder = (
-            root / f"evaluation-{time.strftime('%Y%m%d%H%M%S')}" / "evaluation-simtrace"
-            if evaluation
-            else root / "training-simtrace"
-        )
+        self.metrics: TrainingMetricsFile = metrics_file(root, episodes_per_iteration)
+        if evaluation:
+            stamp = _evaluation_stamp(root)
+            self.folder = root / f"evaluation-{stamp}" / "evaluation-simtrace"
+            self.log = root / "logs" / "evaluation" / f"evaluation-{stamp}-racekit-robomaker.log"
+        else:
+            self.folder = root / "training-simtrace"
+            self.log = _training_log(root)
         self.folder.mkdir(parents=True, exist_ok=True)
-        self.episodes = 0
+        self.log.parent.mkdir(parents=True, exist_ok=True)
+        if not self.log.exists():
+            self.log.write_text(log_header)
+        self.episodes = 0 if evaluation else self.metrics.training_episodes
         self.episode: np.ndarray = np.zeros(0, dtype=np.int64)
         self.rows: list[list[list[Any]]] = []
 
@@ -125,6 +156,10 @@ class SimTraceWriter:
             if new:
                 writer.writerow(FIELDS)
             writer.writerows(rows)
-        with open(self.root / "simulation.log", "a") as log:
+        with open(self.log, "a") as log:
             for row in rows:
                 log.write(LINE_FORMAT % tuple(row) + "\n")
+        if self.evaluation:
+            self.metrics.evaluation(rows)
+        else:
+            self.metrics.training(rows, int(rows[0][0]))
