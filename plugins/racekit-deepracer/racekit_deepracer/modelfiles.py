@@ -60,7 +60,7 @@ def run_spec(run: RunDir) -> ExperimentSpec:
 
     raw = OmegaConf.to_container(OmegaConf.load(run.config), resolve=True)
     assert isinstance(raw, dict)
-    return validate_config(raw)
+    return validate_config({str(key): value for key, value in raw.items()})
 
 
 def model_metadata(spec: ExperimentSpec) -> tuple[dict[str, Any], dict[str, str]]:

@@ -168,6 +168,7 @@ def test_deepracer_utils_notebook_calls_on_a_racekit_run(tmp_path: Path) -> None
     track = TrackIO(base_path=str(ROUTES)).load_track("reinvent_base_2020")
     longest = aggregates.nlargest(3, "steps")
     PlottingUtils.plot_selected_laps(longest, df, track)  # one figure per episode, its path on the track
+    plt.close("all")
     PlottingUtils.plot_track(df, track)  # the reward heat map
     plt.close("all")
 
@@ -197,7 +198,8 @@ def test_deepracer_utils_notebook_calls_on_a_racekit_run(tmp_path: Path) -> None
     training = tm.getTraining()
     assert len(training) == len(aggregates) and len(tm.getEvaluation()) == len(eval_aggregates)
     assert sorted(training["reward"]) == sorted(round(r) for r in aggregates["reward"])
-    assert sorted(training["completion"]) == sorted(int(p) for p in aggregates["progress"])
+    last_progress = df.groupby("episode")["progress"].last()  # DeepRacer's completion: the last step's progress
+    assert sorted(training["completion"]) == sorted(int(p) for p in last_progress)
     summary = tm.getSummary(method="mean", summary_index=["r-i", "master_iteration"])
     assert summary["train_episodes"].sum() == len(training)
     tm.plotProgress()

@@ -1,5 +1,5 @@
 """Whole runs: the article's experiments, a sweep and its report, importing a DeepRacer model's files, and the
-sim-trace logs read the way deepracer-utils reads them."""
+sim-trace logs read the way deepracer-utils reads them (its own calls: test_deepracer_files.py)."""
 
 from __future__ import annotations
 
@@ -40,6 +40,8 @@ def test_experiments_are_the_articles_setups(
     a = spec.action.params
     assert (a.steering_low, a.steering_high, a.speed_low, a.speed_high) == (-30.0, 30.0, *speeds)
     assert spec.reward["deepracer"].params.sample == name
+    # The article's episodes per iteration cut the sim trace (and are hyperparameters.json's).
+    assert spec.reward["deepracer"].params.episodes_per_iteration == {"ex2": 16, "ex4": 18}.get(name, 20)
     p = spec.algo.params
     assert spec.algo.type == "ppo" and (p.n_epochs, p.gamma, p.n_steps, p.ent_coef) == (epochs, gamma, n_steps, 0.01)
     # The same numbers as importing the article's settings as DeepRacer files.
@@ -130,27 +132,10 @@ def test_sweep_over_the_four_experiments_and_its_report(tmp_path: Path) -> None:
         assert all(r["episode_status"] != "in_progress" for r in ends)
         steps_total += len(rows)
     assert steps_total <= 128
-    log = (sweep / "0" / "deepracer" / "simulation.log").read_text().splitlines()
-    assert log[0].startswith("SIM_TRACE_LOG:") and len(log[0].split(":", 1)[1].split(",")) == 19
+    (log,) = (sweep / "0" / "deepracer" / "logs" / "training").glob("*-robomaker.log")
+    lines = [line for line in log.read_text().splitlines() if line.startswith("SIM_TRACE_LOG:")]
+    assert len(lines) == steps_total and all(len(line.split(":", 1)[1].split(",")) == 19 for line in lines)
     assert list((sweep / "0" / "deepracer").glob("evaluation-*/evaluation-simtrace/0-iteration.csv"))
-
-
-@pytest.mark.slow
-def test_deepracer_utils_reads_a_racekit_run(tmp_path: Path) -> None:
-    """If deepracer-utils is installed, its DeepRacerLog loads the run's training trace (DRfC single-worker)."""
-    logs = pytest.importorskip("deepracer.logs")
-    run = tmp_path / "run"
-    result = _run(
-        "train", "experiment=deepracer_ex2", "budget.steps=200", "algo.n_steps=100", "algo.batch_size=50",
-        "reward.episodes_per_iteration=2", "eval.select_every_steps=null", "log.progress_bar=false",
-        f"hydra.run.dir={run}", cwd=tmp_path,
-    )  # fmt: skip
-    assert result.returncode == 0, result.stderr[-3000:]
-    drl = logs.DeepRacerLog(model_folder=str(run / "deepracer"))
-    drl.load_training_trace(ignore_metadata=True)
-    df = drl.dataframe()
-    assert len(df) <= 200 and {"x", "y", "speed", "steering_angle", "progress", "iteration"} <= set(df.columns)
-    assert df["unique_episode"].max() + 1 == df.groupby(["iteration", "episode"]).ngroups
 
 
 @pytest.mark.slow
@@ -173,8 +158,15 @@ def test_racekit_deepracer_train_imports_the_files_and_records_the_differences(t
     assert any("shrunk to 128" in note for note in record["no_exact_equivalent"])  # 1 lap: 178 steps
     config = (run / ".hydra" / "config.yaml").read_text()
     assert "steering_low: -20.0" in config and "n_steps: 178" in config
-    assert (run / "deepracer" / "model" / "model_metadata.json").exists()
-    assert (run / "deepracer" / "ip" / "hyperparameters.json").exists()
+    # The model's files say what was used: the shrunk minibatch, MSE for Huber, the file's one episode per iteration.
+    used = json.loads((run / "deepracer" / "model" / "model_metadata.json").read_text())
+    assert used["action_space"] == {"steering_angle": {"low": -20.0, "high": 20.0}, "speed": {"low": 1.0, "high": 2.0}}
+    written = json.loads((run / "deepracer" / "ip" / "hyperparameters.json").read_text())
+    assert (written["batch_size"], written["loss_type"], written["num_episodes_between_training"]) == (
+        128, "mean squared error", 1
+    )  # fmt: skip
+    first = (run / "deepracer" / "training-simtrace" / "0-iteration.csv").read_text().splitlines()
+    assert {r["episode"] for r in csv.DictReader(first)} == {"0"}  # an iteration is one episode
 
 
 def test_import_of_a_sac_model(tmp_path: Path) -> None:

@@ -36,3 +36,5 @@ algo:
   gae_lambda: 0.95
   clip_range: 0.2
   max_grad_norm: 1.0e9
+reward:
+  episodes_per_iteration: 18  # the sim trace's iterations: hyperparameters.json's num_episodes_between_training
