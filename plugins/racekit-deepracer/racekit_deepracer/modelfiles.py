@@ -102,7 +102,7 @@ def model_metadata(spec: ExperimentSpec) -> tuple[dict[str, Any], dict[str, str]
         source["training_algorithm"] = f"no counterpart: algo={algo} is neither clipped_ppo nor sac; its racekit name"
     lidar = any(c.type == "lidar" for c in spec.observation.values())
     sensor = ["LIDAR"] if lidar else []
-    names = ", ".join(f"{name} ({c.type})" for name, c in spec.observation.items())
+    names = ", ".join(sorted({c.type for c in spec.observation.values()}))
     source["sensor"] = f"nearest name for racekit's observation ({names}); DeepRacer's camera is not simulated" + (
         "" if lidar else ": no LiDAR either, so an empty list"
     )
