@@ -10,9 +10,12 @@ code 2 and a message naming the key or file; a run interrupted by Ctrl-C saves a
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import logging
 import sys
 import traceback
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -167,6 +170,35 @@ def _parse_flags(flags: list[str]) -> Any:
     return parsed
 
 
+@contextlib.contextmanager
+def _process_state_kept() -> Iterator[None]:
+    """Undo what a Hydra app leaves behind in the calling process: ``sys.argv`` and the logging setup.
+
+    Hydra's ``--info`` adds a root handler bound to the ``sys.stdout`` of that moment and sets the root logger to
+    DEBUG; a job adds its own handlers. In a process that goes on after ``main()`` (a test, a notebook), a later
+    log record would be written through them: at DEBUG (numba logs every compilation) and, once that stdout is
+    closed (a test's captured stream), as a "Logging error ... I/O operation on closed file" on stderr.
+    """
+    root = logging.getLogger()
+    argv, handlers, level = list(sys.argv), list(root.handlers), root.level
+    disabled = {
+        name: lg.disabled for name, lg in logging.Logger.manager.loggerDict.items() if isinstance(lg, logging.Logger)
+    }
+    try:
+        yield
+    finally:
+        sys.argv = argv
+        for handler in root.handlers:
+            if handler not in handlers:
+                handler.close()  # a job's log file; a stream handler leaves its stream open
+        root.handlers[:] = handlers
+        root.setLevel(level)
+        for name, was in disabled.items():
+            logger = logging.Logger.manager.loggerDict.get(name)
+            if isinstance(logger, logging.Logger):
+                logger.disabled = was
+
+
 def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -> int:
     """Run the ``train`` Hydra app with ``flags`` and ``overrides``; Hydra's exit 1 before the job is exit 2."""
     from hydra.core.global_hydra import GlobalHydra
@@ -182,9 +214,10 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
         # (plain Hydra apps fail so too): Hydra's help depends on the hydra.* overrides only.
         overrides = [o for o in overrides if o.lstrip("+~").startswith(("hydra.", "hydra/"))]
     # Flags first: Hydra's parser takes its flags before the overrides (racekit has already taken them from anywhere).
-    sys.argv = [f"racekit {command}", *flags, *overrides]
     try:
-        _train_task()
+        with _process_state_kept():
+            sys.argv = [f"racekit {command}", *flags, *overrides]
+            _train_task()
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else 1
         # Hydra exits 1 when composition fails (an unknown option, a bad override): a user mistake.

@@ -6,6 +6,8 @@ subprocess where it launches jobs); an unknown option is answered in racekit's o
 
 from __future__ import annotations
 
+import logging
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -88,10 +90,15 @@ def test_a_hydra_flag_works_before_or_after_the_overrides(
     flag: str, place: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
     flags, check = FLAGS[flag]
+    root = logging.getLogger()
+    handlers, level, argv = list(root.handlers), root.level, list(sys.argv)
     code = main(["train", *PLACES[place](flags)])
     out = capsys.readouterr().out
     assert code == 0, out
     check(out)
+    # The process goes on as it was: Hydra's --info binds a DEBUG root handler to this test's captured stdout, which
+    # pytest closes after the test, and every later log record in the worker then failed on the closed file.
+    assert (root.handlers, root.level, sys.argv) == (handlers, level, argv)
 
 
 @pytest.mark.parametrize("command", ["optimal", "tune", "evaluate", "baseline"])
