@@ -18,10 +18,11 @@ setup: $(BIN)/racekit
 train: setup
 	$(BIN)/racekit train $(ARGS)
 
-# JOBS=auto runs the suite on every core (pytest-xdist); 0 (the default, and CI): one process.
-JOBS ?= 0
+# The suite runs on every core (pytest-xdist, JOBS=auto, the default and CI's); JOBS=0: one process. loadgroup
+# keeps the tests that share one trained run (@pytest.mark.xdist_group) on one worker, so it is trained once.
+JOBS ?= auto
 test: setup
-	$(BIN)/python -m pytest -q -n $(JOBS) $(ARGS)
+	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup $(ARGS)
 
 lint: setup
 	$(BIN)/ruff check racekit tests plugins benchmarks

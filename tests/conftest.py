@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -30,6 +31,31 @@ def run_racekit(
 @pytest.fixture
 def racekit_cli():
     return run_racekit
+
+
+# The tests that only read or extend one finished tiny run share one (`tiny_run`): each `racekit train` costs a
+# process start, a training and an evaluation. Under pytest-xdist (`make test` runs `--dist loadgroup`) they all go
+# to one worker, so the run is trained once per suite.
+SHARED_RUN = pytest.mark.xdist_group("tiny_run")
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, subprocess.CompletedProcess[str]]:
+    """A finished 300-step run of the default experiment (SAC, oval, etk800, two stages) with lap selection every
+    50 steps (so it has a ``best.zip``), and the command's output. Read it; to change it, copy it
+    (``copy_of_tiny_run``)."""
+    root = tmp_path_factory.mktemp("tiny_run")
+    run = root / "run"
+    result = run_racekit("train", *TINY, "eval.select_every_steps=50", f"hydra.run.dir={run}", cwd=root)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return run, result
+
+
+def copy_of_tiny_run(tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path) -> Path:
+    """A copy of the shared run that a test may resume, evaluate or damage."""
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run[0], run)
+    return run
 
 
 @pytest.fixture(autouse=True, scope="session")

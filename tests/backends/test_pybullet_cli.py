@@ -4,9 +4,10 @@ trained on the built-in 2D backend is evaluated on pybullet."""
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
-from tests.conftest import TINY, run_racekit
+from tests.conftest import SHARED_RUN, TINY, copy_of_tiny_run, run_racekit
 
 
 def test_tiny_training_on_pybullet(tmp_path: Path) -> None:
@@ -20,13 +21,11 @@ def test_tiny_training_on_pybullet(tmp_path: Path) -> None:
     assert 0.0 <= summary["completion"] <= 1.0
 
 
-def test_a_policy_trained_on_simple2d_is_evaluated_on_pybullet(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    trained = run_racekit(
-        "train", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false", f"hydra.run.dir={run}",
-        cwd=tmp_path,
-    )  # fmt: skip
-    assert trained.returncode == 0, trained.stderr[-2000:]
+@SHARED_RUN
+def test_a_policy_trained_on_simple2d_is_evaluated_on_pybullet(
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path
+) -> None:
+    run = copy_of_tiny_run(tiny_run, tmp_path)  # trained on simple2d
     result = run_racekit("evaluate", str(run), "backend=pybullet", "episodes=2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     summary = json.loads((run / "eval" / "backend=pybullet_episodes=2" / "summary.json").read_text())

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,25 @@ def limit_cache(tmp_path: Path):
         os.environ.pop("RACEKIT_CACHE", None)
     else:
         os.environ["RACEKIT_CACHE"] = old
+
+
+@pytest.fixture(scope="module")
+def reinvent_deepracer_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A limit cache holding the T_ref entry (no mesh check) of deepracer on reinvent2018, solved once for the tests
+    that start from it; each copies it (``_seed``) before changing it."""
+    from racekit.laptime.limit import solve_limit
+
+    folder = tmp_path_factory.mktemp("reinvent_deepracer_cache")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("RACEKIT_CACHE", str(folder))
+        spec = load_spec(["track=reinvent2018", "vehicle=deepracer"])
+        solve_limit(build_track(spec), spec.vehicle, check_mesh=False)
+    return folder
+
+
+def _seed(cache: Path, into: Path) -> None:
+    """Copy the solved entry into a test's own cache folder (its solve_limit then reads it back)."""
+    shutil.copytree(cache, into, dirs_exist_ok=True)
 
 
 def test_replaying_t_refs_solution_comes_within_3_percent_of_t_ref(tmp_path: Path, limit_cache: Path):
@@ -52,7 +72,9 @@ def test_replaying_t_refs_solution_comes_within_3_percent_of_t_ref(tmp_path: Pat
     assert entry["standing_plan"]["stats"]["success"] and entry["standing_plan"]["plan"] is not None
 
 
-def test_the_standing_plan_starts_from_the_launch_and_loses_what_the_qss_estimate_says(limit_cache: Path):
+def test_the_standing_plan_starts_from_the_launch_and_loses_what_the_qss_estimate_says(
+    limit_cache: Path, reinvent_deepracer_cache: Path
+):
     """The standing plan (an open grid from the launch's end to the lap's) holds the start state it is given and
     costs, against the flying plan, the standing-start loss the QSS profile estimates for ``t_ref_standing_s``
     within 10 %: two independent computations of the same loss (the OCP's is the plan's, with its slip limit and
@@ -62,6 +84,7 @@ def test_the_standing_plan_starts_from_the_launch_and_loses_what_the_qss_estimat
     from racekit.laptime.envelope import Envelope
     from racekit.laptime.limit import launch_lag, solve_limit
 
+    _seed(reinvent_deepracer_cache, limit_cache)
     spec = load_spec(["track=reinvent2018", "vehicle=deepracer"])
     track = build_track(spec)
     entry = solve_limit(track, spec.vehicle, check_mesh=False)
@@ -99,11 +122,12 @@ def test_baseline_rejects_a_speed_scale_or_tracker_outside_its_range(capsys: pyt
 
 
 def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, reinvent_deepracer_cache: Path
 ) -> None:
     """solve_limit recomputes an entry that lacks the mesh check; a baseline lap recorded on it stays, and so do the
     replay's plans (the same key's problem: solving them again would cost a circuit minutes)."""
     monkeypatch.setenv("RACEKIT_CACHE", str(tmp_path))  # its own cache: the lap written here is made up
+    _seed(reinvent_deepracer_cache, tmp_path)
     from racekit.core.config import load_spec
     from racekit.envs.core import build_track
     from racekit.laptime import cache
@@ -126,7 +150,7 @@ def test_a_recorded_baseline_lap_survives_a_recompute_of_its_entry(
 
 
 def test_a_replay_plan_that_stalls_is_solved_again_from_a_coarse_grid(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, reinvent_deepracer_cache: Path
 ) -> None:
     """Where the plan warm-started from T_ref does not converge within its cap (budapest/etk800 ran IPOPT's 3,000
     iterations), replay_plan solves it on a grid twice as coarse from a point-mass lap inside the plan's margin,
@@ -137,6 +161,7 @@ def test_a_replay_plan_that_stalls_is_solved_again_from_a_coarse_grid(
     from racekit.laptime.limit import solve_limit
 
     monkeypatch.setenv("RACEKIT_CACHE", str(tmp_path))
+    _seed(reinvent_deepracer_cache, tmp_path)
     spec = load_spec(["track=reinvent2018", "vehicle=deepracer"])
     track = build_track(spec)
     entry = solve_limit(track, spec.vehicle, check_mesh=False)

@@ -14,17 +14,19 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import TINY, run_racekit
+from racekit.tools.cli import main
+from tests.conftest import SHARED_RUN, copy_of_tiny_run, run_racekit
 
 
 def _summary(run: Path) -> dict:
     return json.loads((run / "eval" / "summary.json").read_text())
 
 
-def test_tiny_training_run_writes_the_contracted_run_directory(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    result = run_racekit("train", *TINY, f"hydra.run.dir={run}", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr[-3000:]
+@SHARED_RUN
+def test_tiny_training_run_writes_the_contracted_run_directory(
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]],
+) -> None:
+    run, result = tiny_run
     # The composed config and the overrides, one model per stage plus final, with replay buffers (SAC).
     assert (run / ".hydra" / "config.yaml").exists() and (run / ".hydra" / "overrides.yaml").exists()
     models = run / "models"
@@ -114,7 +116,7 @@ def test_resume_after_kill_9(tmp_path: Path) -> None:
     args = [
         str(exe),
         "train",
-        "budget.steps=1600",
+        "budget.steps=1200",
         "algo.learning_starts=50",
         "checkpoint.every_steps=200",
         "log.progress_bar=false",
@@ -146,49 +148,31 @@ def test_resume_after_kill_9(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr[-3000:]
     assert "resuming" in result.stdout
     progress = json.loads(progress_file.read_text())
-    assert progress["finished"] and progress["resumed"] == 1 and progress["total_steps"] == 1600
+    assert progress["finished"] and progress["resumed"] == 1 and progress["total_steps"] == 1200
     # Continued from the checkpoint, not from zero: the resumed stage's SB3 log starts past the killed step.
     resumed_logs = sorted((run / "logs").glob("stage_*_resumed1"))
     assert resumed_logs
     with open(resumed_logs[0] / "progress.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert rows and int(float(rows[0]["time/total_timesteps"])) > killed_at
-    assert _summary(run)["train"]["steps"] == 1600
+    assert _summary(run)["train"]["steps"] == 1200
     assert not list((run / "models").glob("ckpt_*")), "in-progress checkpoints are cleaned up after the stage"
 
 
-def test_resume_of_a_finished_run_only_re_evaluates(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    assert (
-        run_racekit(
-            "train",
-            "budget.steps=120",
-            "algo.learning_starts=50",
-            "log.progress_bar=false",
-            f"hydra.run.dir={run}",
-            cwd=tmp_path,
-        ).returncode
-        == 0
-    )
+@SHARED_RUN
+def test_resume_of_a_finished_run_only_re_evaluates(
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path
+) -> None:
+    run = copy_of_tiny_run(tiny_run, tmp_path)
     before = (run / "models" / "stage_1.zip").stat().st_mtime_ns
     result = run_racekit("train", f"resume={run}", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     assert (run / "models" / "stage_1.zip").stat().st_mtime_ns == before
 
 
-def test_evaluate_on_another_vehicle(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    assert (
-        run_racekit(
-            "train",
-            "budget.steps=120",
-            "algo.learning_starts=50",
-            "log.progress_bar=false",
-            f"hydra.run.dir={run}",
-            cwd=tmp_path,
-        ).returncode
-        == 0
-    )
+@SHARED_RUN
+def test_evaluate_on_another_vehicle(tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path) -> None:
+    run = copy_of_tiny_run(tiny_run, tmp_path)
     result = run_racekit("evaluate", str(run), "vehicle=bastion", "episodes=2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     out = run / "eval" / "vehicle=bastion_episodes=2"
@@ -242,11 +226,26 @@ def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
         (["curriculum.stages.0.fraction=1.5"], "curriculum.stages.0.fraction"),
     ],
 )
-def test_bad_config_exits_2_naming_the_key(tmp_path: Path, overrides: list[str], expected: str) -> None:
-    result = run_racekit("train", *overrides, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+def test_bad_config_exits_2_naming_the_key(
+    tmp_path: Path, overrides: list[str], expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # In this process, through the same entry point (`main`) the console script calls: a process start per case
+    # added seconds and no check; the installed command itself is run on bad input below.
+    code = main(["train", *overrides, f"hydra.run.dir={tmp_path / 'run'}"])
+    out, err = capsys.readouterr()
+    assert code == 2, (out[-1000:], err[-2000:])
+    assert expected in err + out
+    assert "Traceback" not in err
+
+
+def test_the_installed_command_exits_2_on_a_bad_key_and_a_bad_track_file(tmp_path: Path) -> None:
+    result = run_racekit("train", "+algo.foo=1", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
     assert result.returncode == 2, (result.stdout[-1000:], result.stderr[-2000:])
-    assert expected in result.stderr + result.stdout
-    assert "Traceback" not in result.stderr
+    assert "algo.foo: unknown key" in result.stderr and "Traceback" not in result.stderr
+    bad = tmp_path / "bad.csv"
+    bad.write_text("not,a,track\n")
+    result = run_racekit("train", "track=file", f"track.path={bad}", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert result.returncode == 2 and "bad.csv" in result.stderr and "Traceback" not in result.stderr
 
 
 @pytest.mark.parametrize(
@@ -261,13 +260,16 @@ def test_bad_config_exits_2_naming_the_key(tmp_path: Path, overrides: list[str],
         ("not,a,track\n", "bad.csv"),
     ],
 )
-def test_malformed_track_file_exits_2_naming_the_file(tmp_path: Path, content: str, expected: str) -> None:
+def test_malformed_track_file_exits_2_naming_the_file(
+    tmp_path: Path, content: str, expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     bad = tmp_path / "bad.csv"
     bad.write_text(content)
-    result = run_racekit("train", "track=file", f"track.path={bad}", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
-    assert result.returncode == 2, result.stderr[-2000:]
-    assert "bad.csv" in result.stderr and expected.lower() in result.stderr.lower()
-    assert "Traceback" not in result.stderr
+    code = main(["train", "track=file", f"track.path={bad}", f"hydra.run.dir={tmp_path / 'run'}"])
+    err = capsys.readouterr().err
+    assert code == 2, err[-2000:]
+    assert "bad.csv" in err and expected.lower() in err.lower()
+    assert "Traceback" not in err
 
 
 def test_resume_of_something_that_is_not_a_run(tmp_path: Path) -> None:
@@ -275,19 +277,11 @@ def test_resume_of_something_that_is_not_a_run(tmp_path: Path) -> None:
     assert result.returncode == 2 and "not a racekit run directory" in result.stderr
 
 
-def test_corrupt_checkpoint_record_exits_2(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    assert (
-        run_racekit(
-            "train",
-            "budget.steps=120",
-            "algo.learning_starts=50",
-            "log.progress_bar=false",
-            f"hydra.run.dir={run}",
-            cwd=tmp_path,
-        ).returncode
-        == 0
-    )
+@SHARED_RUN
+def test_corrupt_checkpoint_record_exits_2(
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path
+) -> None:
+    run = copy_of_tiny_run(tiny_run, tmp_path)
     (run / "models" / "progress.json").write_text("{not json")
     result = run_racekit("train", f"resume={run}", cwd=tmp_path)
     assert result.returncode == 2 and "progress.json" in result.stderr
@@ -313,7 +307,7 @@ def test_batched_training_with_ppo_and_four_cars(tmp_path: Path) -> None:
 def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
     run = tmp_path / "run"
     exe = Path(sys.executable).with_name("racekit")
-    args = [str(exe), "train", "budget.steps=1200", "algo.learning_starts=50", "checkpoint.every_steps=200",
+    args = [str(exe), "train", "budget.steps=800", "algo.learning_starts=50", "checkpoint.every_steps=200",
             "log.progress_bar=false", f"hydra.run.dir={run}"]  # fmt: skip
     # A job started in the background by a non-interactive shell (as CI may start the suite) inherits SIGINT
     # ignored; give the child the default disposition, as a terminal would.
@@ -335,13 +329,14 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
     assert not interrupted["finished"]
     result = run_racekit("train", f"resume={run}", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert json.loads(progress_file.read_text())["total_steps"] == 1200
+    assert json.loads(progress_file.read_text())["total_steps"] == 800
 
 
-def test_lap_selection_keeps_the_best_model_and_evaluation_uses_it(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    result = run_racekit("train", *TINY, "eval.select_every_steps=50", f"hydra.run.dir={run}", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr[-3000:]
+@SHARED_RUN
+def test_lap_selection_keeps_the_best_model_and_evaluation_uses_it(
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path
+) -> None:
+    run = copy_of_tiny_run(tiny_run, tmp_path)
     progress = json.loads((run / "models" / "progress.json").read_text())
     best = progress["best"]
     # Selection runs only in whole-lap stages: the second half of the 300-step budget.

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ from racekit.run.figures import tightest_section
 from racekit.tools.report import _ratio, build_report, thesis_results
 from racekit.tracks.generator import oval_track
 from racekit.tracks.loaders import tum_circuit
-from tests.conftest import run_racekit
+from tests.conftest import SHARED_RUN, copy_of_tiny_run, run_racekit
 
 QUICK = ["budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false"]
 
@@ -68,9 +69,11 @@ def test_ratio_to_the_limit_is_read_from_the_summary() -> None:
     assert "off_road" in lines[2] and lines[2].count("—") == 2
 
 
-def test_evaluate_tables_figures_and_report_of_one_run(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    assert run_racekit("train", *QUICK, f"hydra.run.dir={run}", cwd=tmp_path).returncode == 0
+@SHARED_RUN
+def test_evaluate_tables_figures_and_report_of_one_run(
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path
+) -> None:
+    run = copy_of_tiny_run(tiny_run, tmp_path)  # 300 steps, two stages
     result = run_racekit(
         "evaluate",
         str(run),
@@ -111,7 +114,7 @@ def test_evaluate_tables_figures_and_report_of_one_run(tmp_path: Path) -> None:
     main = json.loads((run / "eval" / "summary.json").read_text())
     assert len(members) == 1 and members[0]["status"] == "ok"
     assert float(members[0]["completion"]) == pytest.approx(main["completion"])
-    assert int(members[0]["steps"]) == 120 and members[0]["ratio"] == ""
+    assert int(members[0]["steps"]) == 300 and members[0]["ratio"] == ""
     stages = _csv(run / "report" / "stages.csv")
     assert [int(r["stage"]) for r in stages] == [0, 1]
     for row in stages:

@@ -16,6 +16,7 @@ import optuna
 import pytest
 
 from racekit.core.errors import ConfigError
+from racekit.tools.cli import main
 from racekit.tools.tune import NO_LAP_S, objective_value, parse_args
 from tests.conftest import run_racekit
 
@@ -45,7 +46,7 @@ def test_bad_tune_arguments_name_the_key() -> None:
         parse_args(["budget.steps=10"])
 
 
-def test_study_continues_when_the_command_runs_again(tmp_path: Path) -> None:
+def test_study_continues_when_the_command_runs_again(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     tune_dir = tmp_path / "tune"
     args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.startup_trials=1", *QUICK]
     first = run_racekit(*args, "tune.n_trials=1", cwd=tmp_path)
@@ -89,18 +90,19 @@ def test_study_continues_when_the_command_runs_again(tmp_path: Path) -> None:
             assert not (run / "eval" / "summary.json").exists() and not (run / "models" / "stage_1.zip").exists()
     assert (tune_dir / "trials.csv").read_text().count("\n") == 4 and (tune_dir / "best.json").exists()
 
-    again = run_racekit(*args, "tune.n_trials=3", cwd=tmp_path)
-    assert again.returncode == 0 and "3 trial(s) done, 0 to run" in again.stdout
+    # The rest runs no trial: in this process, through the entry point the console script calls.
+    capsys.readouterr()
+    assert main([*args, "tune.n_trials=3"]) == 0 and "3 trial(s) done, 0 to run" in capsys.readouterr().out
     assert len(_study(tune_dir).trials) == 3
     # Another space in the same folder is refused rather than mixed in.
-    other = run_racekit("tune", f"tune.dir={tune_dir}", "tune.space.algo.gamma=uniform(0.9,0.99)", *QUICK, cwd=tmp_path)
-    assert other.returncode == 2 and "another search space" in other.stderr
+    assert main(["tune", f"tune.dir={tune_dir}", "tune.space.algo.gamma=uniform(0.9,0.99)", *QUICK]) == 2
+    assert "another search space" in capsys.readouterr().err
 
 
 @pytest.mark.slow
 def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
     tune_dir = tmp_path / "tune"
-    args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.n_trials=1", "tune.pruner=none", "budget.steps=600",
+    args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.n_trials=1", "tune.pruner=none", "budget.steps=400",
             "algo.learning_starts=50", "log.progress_bar=false", "checkpoint.every_steps=100"]  # fmt: skip
     exe = Path(sys.executable).with_name("racekit")
     proc = subprocess.Popen([str(exe), *args], cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
