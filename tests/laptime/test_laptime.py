@@ -28,14 +28,10 @@ def oval_spec():
 
 
 @pytest.fixture(scope="module")
-def limit_cache(tmp_path_factory):
-    old = os.environ.get("RACEKIT_CACHE")
-    os.environ["RACEKIT_CACHE"] = str(tmp_path_factory.mktemp("limits"))
-    yield Path(os.environ["RACEKIT_CACHE"])
-    if old is None:
-        os.environ.pop("RACEKIT_CACHE", None)
-    else:
-        os.environ["RACEKIT_CACHE"] = old
+def limit_cache():
+    """The session's limit cache (tests/conftest.py): the oval's limit, solved here or by any run's evaluation
+    before, is solved once per suite (twenty seconds), and what this module solves is read back after it."""
+    return Path(os.environ["RACEKIT_CACHE"])
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from pathlib import Path
 from typing import Any, cast
 
@@ -35,21 +34,11 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def limit_cache(tmp_path_factory: pytest.TempPathFactory):
-    old = os.environ.get("RACEKIT_CACHE")
-    os.environ["RACEKIT_CACHE"] = str(tmp_path_factory.mktemp("limits"))
-    yield
-    if old is None:
-        os.environ.pop("RACEKIT_CACHE", None)
-    else:
-        os.environ["RACEKIT_CACHE"] = old
-
-
-@pytest.fixture(scope="module")
-def oval(limit_cache: None) -> tuple[ExperimentSpec, Track, LimitEntry]:
+def oval() -> tuple[ExperimentSpec, Track, LimitEntry]:
     """The oval, the Stanley-type follower's setup (``tracker=stanley``: steering angle at 20 Hz), its limit."""
     spec = load_spec(["track=oval", "action=direct", "env.action_hz=20", "eval.episodes=1"])
     track = build_track(spec)
+    # In the session's limit cache (tests/conftest.py): the oval's limit is solved once per suite, not per module.
     return spec, track, solve_limit(track, spec.vehicle, check_mesh=False)
 
 
