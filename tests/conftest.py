@@ -14,7 +14,12 @@ REPO = Path(__file__).resolve().parents[1]
 
 # The command-line runs are small: keep every run's torch and numba on one thread each, so two pytest workers
 # or a busy machine don't oversubscribe the cores.
-TINY = ["budget.steps=300", "algo.learning_starts=50", "log.progress_bar=false", "eval.episodes=1"]
+# They train the thesis's formulation (one car, SAC): the machinery under test is the same for every preset, and
+# the default preset (PPO on 128 cars) has its own run in tests/tools/test_default_experiment.py.
+TINY = [
+    "experiment=thesis_formulation", "budget.steps=300", "algo.learning_starts=50", "log.progress_bar=false",
+    "eval.episodes=1",
+]  # fmt: skip
 
 
 def run_racekit(

@@ -34,7 +34,7 @@ ORDER = ("damage", "off_road", "wrong_way", "timeout", "lap_done")
 
 @pytest.fixture(scope="module")
 def spec() -> ExperimentSpec:
-    return load_spec(["track=oval", "reward=thesis_speed2", "termination=thesis"])
+    return load_spec(["experiment=thesis_formulation", "track=oval", "reward=thesis_speed2", "termination=thesis"])
 
 
 @pytest.fixture(scope="module")
@@ -324,7 +324,7 @@ def _step(core: RaceCore, n: int, steer: float = STEER_ACTION):
 
 def test_env_step_one_car_per_termination() -> None:
     cars: list[set[str]] = [{"off_road"}, {"wrong_way"}, {"timeout"}, {"lap_done"}, set(), {"damage"}]
-    core = RaceCore(load_spec(["track=oval"]), n=len(cars), seed=0)
+    core = RaceCore(load_spec(["experiment=thesis_formulation", "track=oval"]), n=len(cars), seed=0)
     _arrange(core, cars)
     result = _step(core, len(cars))
     np.testing.assert_array_equal(result.reason, ["off_road", "wrong_way", "timeout", "lap_done", "", "damage"])
@@ -369,7 +369,7 @@ def test_env_first_termination_in_config_order_wins(
 ) -> None:
     """Several conditions on one step: only the first in config order names the reason and adds its -200."""
     cars = [conditions, set()]  # a normally running car alongside
-    core = RaceCore(load_spec(["track=oval"]), n=2, seed=0)
+    core = RaceCore(load_spec(["experiment=thesis_formulation", "track=oval"]), n=2, seed=0)
     _arrange(core, cars)
     result = _step(core, 2)
     assert list(result.reason) == [reason, ""]
@@ -386,7 +386,7 @@ def test_env_first_termination_in_config_order_wins(
 
 def test_env_timeout_boundary() -> None:
     """The limit is 30 s + 300 s x 0.5 = 180 s: a step ending at 179.8 s runs on, the one ending at 180 s times out."""
-    core = RaceCore(load_spec(["track=oval"]), n=2, seed=0)
+    core = RaceCore(load_spec(["experiment=thesis_formulation", "track=oval"]), n=2, seed=0)
     _arrange(core, [set(), set()])
     core.elapsed[:] = [180.0 - 2 * core.dt, 180.0 - core.dt]
     result = _step(core, 2, steer=0.0)
@@ -438,7 +438,9 @@ def test_env_matches_thesis_code_with_signed_rate(steer: float) -> None:
         {"damage"},
         {"off_road", "wrong_way"},
     ]
-    core = RaceCore(load_spec(["track=oval", "reward.steer.absolute=false"]), n=len(cars), seed=0)
+    core = RaceCore(
+        load_spec(["experiment=thesis_formulation", "track=oval", "reward.steer.absolute=false"]), n=len(cars), seed=0
+    )
     _arrange(core, cars)
     result = _step(core, len(cars), steer=steer)
     a, st = core.snap, core.backend.state

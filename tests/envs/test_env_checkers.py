@@ -85,7 +85,8 @@ def _obs_size(spec: ExperimentSpec) -> int:
 
 @pytest.mark.parametrize("overrides", CASES)
 def test_env_checkers(overrides: list[str]) -> None:
-    spec = load_spec(overrides)
+    # On the thesis's formulation: the default preset's plan starts need the plan the runner hands the env.
+    spec = load_spec(["experiment=thesis_formulation", *overrides])
     env = RaceEnv(spec)
     assert env.observation_space.dtype == np.float32
     assert env.observation_space.shape == (_obs_size(spec),)
@@ -98,13 +99,13 @@ def test_env_checkers(overrides: list[str]) -> None:
     _random_steps(env, 40, seed=1)
 
 
-def test_default_observation_size() -> None:
+def test_thesis_observation_size() -> None:
     """The thesis's table 1: heading, elevation, speed, 6 electrics, 31 LiDAR rays, centre-line speed."""
-    assert _obs_size(load_spec([])) == 1 + 1 + 1 + 6 + 31 + 1
+    assert _obs_size(load_spec(["experiment=thesis_formulation"])) == 1 + 1 + 1 + 6 + 31 + 1
 
 
 def test_vec_env_steps_and_auto_resets() -> None:
-    spec = load_spec(["track=oval"])
+    spec = load_spec(["experiment=thesis_formulation", "track=oval"])
     n = 4
     # A short lap fraction (about 8 m) and a flying start, so every car finishes or crashes within the 50 steps.
     stage = (0.01, RandomStart(enabled=True, lateral_m=2.5, heading_deg=30.0, speed_mps=15.0))
