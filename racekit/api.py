@@ -32,6 +32,7 @@ from racekit.core.config import load_spec
 from racekit.core.errors import CheckpointError, ConfigError, PluginError, RacekitError, TrackError
 from racekit.core.registry import NoParams, Params, Registry
 from racekit.core.spec import ExperimentSpec, validate_config
+from racekit.core.trust import check_code
 from racekit.envs.core import build_track
 from racekit.run.rundir import RunDir
 from racekit.run.summary import EvalSummary, read_summary
@@ -83,6 +84,7 @@ __all__ = [
     "VehicleParams",
     "World",
     "build_track",
+    "check_code",
     "load_spec",
     "racekit_main",
     "read_summary",

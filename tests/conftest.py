@@ -45,3 +45,12 @@ def _limit_cache(tmp_path_factory):
         cache.mkdir(exist_ok=True)
         os.environ["RACEKIT_CACHE"] = str(cache)
     yield
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _trust_key(tmp_path_factory):
+    """The key that signs the run records of what racekit wrote (racekit.core.trust): the session's own, not the
+    user's ``~/.config/racekit/trust.key``."""
+    if "RACEKIT_TRUST_KEY" not in os.environ:
+        os.environ["RACEKIT_TRUST_KEY"] = str(tmp_path_factory.getbasetemp() / "trust.key")
+    yield

@@ -14,9 +14,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
+from racekit.core import trust
 from racekit.core.errors import ConfigError
 from racekit.core.plugins import load_plugins
 from racekit.core.spec import ExperimentSpec, validate_config
@@ -200,13 +201,43 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     GlobalHydra.instance().clear()
     try:
         with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-            return hydra_compose(config_name=PRIMARY, overrides=list(overrides))
+            cfg = hydra_compose(config_name=PRIMARY, overrides=list(overrides), return_hydra_config=True)
     except MissingConfigException as exc:
         raise UnknownOptionError(missing_option_message(exc)) from None
     except (HydraException, OmegaConfBaseException) as exc:
         raise ConfigError(f"cannot compose the config: {exc}") from None
     finally:
         GlobalHydra.instance().clear()
+    trust.check_data(cfg)  # before anything reads it: a shared config is data (racekit.core.trust)
+    with open_dict(cfg):
+        del cfg["hydra"]  # what Hydra gives a job as its config, and what racekit validated before
+    return cfg
+
+
+def check_run_config(overrides: Sequence[str], multirun: bool) -> None:
+    """Compose as Hydra is about to (the sweep's master config for ``-m``) and refuse code in it.
+
+    Hydra instantiates ``hydra.callbacks`` before racekit's job starts, so they are checked here, before Hydra runs.
+    """
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import HydraException
+    from hydra.types import RunMode
+
+    register_search_path()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+            hydra = GlobalHydra.instance().hydra
+            assert hydra is not None
+            cfg = hydra.compose_config(
+                config_name=PRIMARY, overrides=list(overrides), run_mode=RunMode.MULTIRUN if multirun else RunMode.RUN
+            )
+    except (HydraException, OmegaConfBaseException):
+        return  # a config that does not compose is Hydra's to report, as it always has
+    finally:
+        GlobalHydra.instance().clear()
+    trust.check_data(cfg)
 
 
 def check_options(overrides: Sequence[str] = ()) -> None:
@@ -217,12 +248,20 @@ def check_options(overrides: Sequence[str] = ()) -> None:
     """
     try:
         compose(overrides)
-    except UnknownOptionError:
+    except (UnknownOptionError, trust.CodeInConfigError):
         raise
     except ConfigError:
         pass
 
 
-def load_spec(overrides: Sequence[str] = ()) -> ExperimentSpec:
-    """Compose and validate: the :class:`ExperimentSpec` of ``racekit train <overrides>``."""
+def load_spec(overrides: Sequence[str] = (), named: bool = True) -> ExperimentSpec:
+    """Compose and validate: the :class:`ExperimentSpec` of ``racekit train <overrides>``.
+
+    Args:
+        overrides: Hydra overrides.
+        named: the overrides are the caller's own (a program's list, as the command line is a user's): the code
+            files they name (``reward.file=x.py``) may run (racekit.core.trust). False for a run's saved overrides.
+    """
+    if named:
+        trust.allow(trust.named_files(overrides))
     return validate_config(to_container(compose(overrides)))

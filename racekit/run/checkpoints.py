@@ -15,12 +15,21 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from racekit.core import trust
 from racekit.core.errors import CheckpointError
 from racekit.run.rundir import CHECKPOINT_PREFIX, RunDir
 
 
-def atomic_write(path: Path, write: Callable[[Path], object], suffix: str = "") -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, fsync it and rename it onto ``path``."""
+def atomic_write(path: Path, write: Callable[[Path], object], suffix: str = "", record_in: Path | None = None) -> None:
+    """Call ``write(tmp)`` on a temporary file beside ``path``, fsync it and rename it onto ``path``.
+
+    Args:
+        path: the file to write.
+        write: writes the content to the path it is given.
+        suffix: the temporary file's suffix (SB3 appends ``.zip`` to a name without it).
+        record_in: a run directory whose trust record gets the file's hash, before the rename, so a model or buffer
+            racekit wrote loads again without ``trust=true`` whenever the process is killed (racekit.core.trust).
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{suffix}", dir=path.parent)
     os.close(fd)
@@ -29,6 +38,8 @@ def atomic_write(path: Path, write: Callable[[Path], object], suffix: str = "") 
         write(tmp)
         with open(tmp, "rb+") as handle:
             os.fsync(handle.fileno())
+        if record_in is not None:
+            trust.record(record_in, [tmp], {tmp: path.name})
         os.replace(tmp, path)
     finally:
         if tmp.exists():

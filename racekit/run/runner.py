@@ -22,7 +22,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecMonitor
 
 from racekit.components.algos import ALGOS, AlgoEntry
-from racekit.core.errors import CheckpointError, ConfigError
+from racekit.core.errors import ConfigError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs.core import track_name
 from racekit.envs.vec_env import RaceVecEnv
@@ -32,6 +32,7 @@ from racekit.run.demo_buffer import DemoReplayBuffer
 from racekit.run.demo_hook import Demonstrations, demonstrations_for
 from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
+from racekit.run.model_files import load_model, load_replay_buffer
 from racekit.run.plan_hook import start_plan_for
 from racekit.run.rundir import RunDir
 from racekit.run.summary import EvalSummary, SummaryExtras
@@ -160,7 +161,7 @@ class BestLap(BaseCallback):
             ])  # fmt: skip
         best = self.progress.best
         if best is None or lap_score(record) > lap_score(best):
-            atomic_write(self.run.best, self.model.save, suffix=".zip")
+            atomic_write(self.run.best, self.model.save, suffix=".zip", record_in=self.run.root)
             self.progress.best = {
                 "completion": record["completion"], "lap_time_s": record["lap_time_s"], "step": self.num_timesteps
             }  # fmt: skip
@@ -190,21 +191,6 @@ def make_model(
         kwargs["replay_buffer_class"] = DemoReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"demonstrations": demos, "share": spec.demo.share}
     return entry.cls(spec.algo.params.policy, env, seed=spec.seed, device=spec.device, **kwargs)
-
-
-def load_model(entry: AlgoEntry, path: Path, env: Any, device: str) -> BaseAlgorithm:
-    """A saved model, or a :class:`CheckpointError` naming the file.
-
-    Args:
-        entry: the algorithm's registry entry.
-        path: the model's ``.zip``.
-        env: the env to attach (None: none, for prediction only).
-        device: the torch device.
-    """
-    try:
-        return entry.cls.load(path, env=env, device=device)
-    except Exception as exc:
-        raise CheckpointError(f"{path}: cannot load the model ({type(exc).__name__}: {exc})") from None
 
 
 def train(
@@ -250,11 +236,11 @@ def train(
         """Model, then replay buffer, then the record naming them: a crash at any point leaves a usable record."""
         steps = model.num_timesteps
         path = run.checkpoint(steps)
-        atomic_write(path, model.save, suffix=".zip")
+        atomic_write(path, model.save, suffix=".zip", record_in=run.root)
         replay = None
         if entry.off_policy:
             replay = run.checkpoint_replay(steps)
-            atomic_write(replay, model.save_replay_buffer, suffix=".pkl")  # type: ignore[attr-defined]
+            atomic_write(replay, model.save_replay_buffer, suffix=".pkl", record_in=run.root)  # type: ignore[attr-defined]
         progress.stage, progress.total_steps = stage, steps
         progress.stage_steps = steps - stage_begin
         # The record names files relative to models/, so a run directory can be moved and still resume.
@@ -273,6 +259,10 @@ def train(
             flush=True,
         )
 
+    def fresh() -> BaseAlgorithm:
+        """A new model from the config: what stands for a saved model's pickled parts when they are not trusted."""
+        return make_model(spec, entry, env, total_steps, demos)
+
     # -- train, stage by stage ---------------------------------------------------------------------------------
     stage_begin = 0
     started = time.time()
@@ -284,13 +274,13 @@ def train(
         done_in_stage = progress.stage_steps if progress.stage == i else 0
         if model is None:
             if progress.stage == i and progress.checkpoint:
-                model = load_model(entry, run.models / progress.checkpoint, env, spec.device)
+                model = load_model(entry, run.models / progress.checkpoint, env, spec.device, run.root, fresh)
                 if progress.replay_buffer:
-                    model.load_replay_buffer(run.models / progress.replay_buffer)  # type: ignore[attr-defined]
+                    load_replay_buffer(model, run.models / progress.replay_buffer, run.root)
             elif i > 0:
-                model = load_model(entry, run.stage_model(i - 1), env, spec.device)
+                model = load_model(entry, run.stage_model(i - 1), env, spec.device, run.root, fresh)
                 if entry.off_policy and run.stage_replay(i - 1).exists():
-                    model.load_replay_buffer(run.stage_replay(i - 1))  # type: ignore[attr-defined]
+                    load_replay_buffer(model, run.stage_replay(i - 1), run.root)
             else:
                 model = make_model(spec, entry, env, total_steps, demos)
         stage_begin = model.num_timesteps - done_in_stage
@@ -328,9 +318,9 @@ def train(
                 print(f"\nracekit: interrupted; checkpoint saved. Resume with: racekit train resume={run_dir}")
                 raise
         # The stage's model and buffer, then the record that it is done.
-        atomic_write(run.stage_model(i), model.save, suffix=".zip")
+        atomic_write(run.stage_model(i), model.save, suffix=".zip", record_in=run.root)
         if entry.off_policy:
-            atomic_write(run.stage_replay(i), model.save_replay_buffer, suffix=".pkl")  # type: ignore[attr-defined]
+            atomic_write(run.stage_replay(i), model.save_replay_buffer, suffix=".pkl", record_in=run.root)  # type: ignore[attr-defined]
         progress.completed_stages.append(i)
         progress.stage, progress.stage_steps, progress.fraction = i + 1, 0, None
         progress.total_steps, progress.checkpoint, progress.replay_buffer = model.num_timesteps, None, None
@@ -343,8 +333,8 @@ def train(
             break
 
     if model is None:  # every stage was already done: the run is being re-evaluated
-        model = load_model(entry, run.stage_model(len(stages) - 1), env, spec.device)
-    atomic_write(run.final, lambda tmp: model.save(tmp), suffix=".zip")
+        model = load_model(entry, run.stage_model(len(stages) - 1), env, spec.device, run.root, fresh)
+    atomic_write(run.final, lambda tmp: model.save(tmp), suffix=".zip", record_in=run.root)
     progress.finished = True
     progress.save(run.progress)
     train_seconds = time.time() - started
@@ -353,7 +343,7 @@ def train(
     # The last model, unless lap selection kept a better one (then final.zip is still the last model).
     chosen, model_eval = "final", model
     if progress.best is not None and run.best.exists():
-        chosen, model_eval = "best", load_model(entry, run.best, None, spec.device)
+        chosen, model_eval = "best", load_model(entry, run.best, None, spec.device, run.root, fresh)
     extras: SummaryExtras = {"model": chosen}
     if demos is not None:
         extras["demonstrations"] = {

@@ -19,12 +19,15 @@ from typing import Any
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
+from racekit.core import trust
+
 # The core layer is what every command loads anyway (main() loads the plugins, `racekit list` the catalog);
 # each command imports its own heavier modules (torch, SB3, matplotlib, CasADi) when it runs.
 from racekit.core.catalog import check_choices, render
 from racekit.core.config import (
     add_config_dir,
     check_options,
+    check_run_config,
     clear_config_dirs,
     load_spec,
     register_search_path,
@@ -88,6 +91,9 @@ def _train_task(cfg: DictConfig) -> float | None:
     multirun = hydra_cfg.mode == RunMode.MULTIRUN
     try:
         load_plugins()  # again: a launcher may run this job in a fresh process
+        # A sweep member composes its own config: no _target_ or callbacks in it either (racekit.core.trust).
+        trust.check_data({**to_container(cfg), "hydra": OmegaConf.to_container(hydra_cfg)})
+        trust.allow([], run=run_dir)  # code this job is allowed to run is recorded in its run (resume needs no flag)
         spec = validate_config(to_container(cfg))
         summary = train(spec, run_dir)
     except RacekitError as exc:
@@ -173,7 +179,7 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
 
     global _task_started
     _task_started = False
-    _parse_flags(flags)
+    parsed = _parse_flags(flags)
     check_choices(overrides)
     register_search_path()
     GlobalHydra.instance().clear()  # a compose() or an earlier command in this process may have left it set
@@ -182,6 +188,8 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
         # (plain Hydra apps fail so too): Hydra's help depends on the hydra.* overrides only.
         overrides = [o for o in overrides if o.lstrip("+~").startswith(("hydra.", "hydra/"))]
     # Flags first: Hydra's parser takes its flags before the overrides (racekit has already taken them from anywhere).
+    if not any(getattr(parsed, dest, None) for dest in _SHOW_FLAGS):  # showing a config runs none of it
+        check_run_config(overrides, multirun=bool(parsed.multirun))
     sys.argv = [f"racekit {command}", *flags, *overrides]
     try:
         _train_task()
@@ -198,6 +206,9 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
 
 def train_command(args: list[str]) -> int:
     flags, overrides = _hydra_flags(args)
+    resume = [o.split("=", 1)[1] for o in overrides if o.startswith("resume=")]
+    if resume:  # the run's record vouches for the code and checkpoints racekit wrote or ran for it
+        trust.allow([], run=Path(resume[-1]).expanduser())
     overrides = _resume_overrides(overrides)
     check_choices(overrides)
     if not _parse_flags(flags).multirun:
@@ -255,7 +266,7 @@ def _saved_overrides(run: RunDir) -> list[str]:
 def _load_run(run: RunDir, extra: list[str]) -> tuple[Any, list[str]]:
     """The run's spec, composed from its own overrides and then ``extra``; and its own overrides."""
     saved = _saved_overrides(run)
-    return load_spec([*saved, *extra]), saved
+    return load_spec([*saved, *extra], named=False), saved  # main() allowed what `extra` names
 
 
 EVALUATE_OPTIONS = ("episodes", "model", "zoom", "gif")
@@ -312,6 +323,7 @@ def evaluate_command(args: list[str]) -> int:
         raise ConfigError("racekit evaluate: give the run directory first: racekit evaluate RUN_DIR [OVERRIDES]")
     run_dir = Path(args[0])
     run = RunDir(run_dir)
+    trust.allow([], run=run_dir)
     override_sets, options = _evaluation_plan(args[1:])
     if show:
         episodes_override = [f"eval.episodes={options['episodes']}"] if "episodes" in options else []
@@ -321,12 +333,14 @@ def evaluate_command(args: list[str]) -> int:
     # `racekit list` must not load.
     from racekit.components.algos import ALGOS
     from racekit.envs.core import build_track
+    from racekit.envs.vec_env import RaceVecEnv
     from racekit.run.evaluate_args import model_path as checked_model_path
     from racekit.run.evaluate_args import parse_bool
     from racekit.run.evaluation import evaluate_model, format_episodes, format_summary, model_policy
     from racekit.run.figures import plot_training, plot_training_stages
     from racekit.run.gif import record_lap
-    from racekit.run.runner import load_model
+    from racekit.run.model_files import load_model
+    from racekit.run.runner import make_model
     from racekit.run.summary import SummaryExtras
 
     # The model training evaluated: the lap-selected one where there is one. model=stages: each stage's model
@@ -353,7 +367,10 @@ def evaluate_command(args: list[str]) -> int:
                 available = run.saved_models()
                 raise CheckpointError(f"{model_path}: no such model. Available: {', '.join(available) or 'none'}")
             entry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
-            model = load_model(entry, model_path, None, spec.device)
+            model = load_model(
+                entry, model_path, None, spec.device, run.root,
+                fresh=lambda spec=spec, entry=entry: make_model(spec, entry, RaceVecEnv(spec, 1, seed=spec.seed), 1),
+            )  # fmt: skip
             # One folder per evaluation, named by what was asked (figures options aside), so several evaluations
             # of one run (other cars, other stages) sit side by side for `racekit report`.
             named = [*overrides, *([f"episodes={episodes}"] if episodes else [])]
@@ -541,7 +558,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"racekit: unknown command '{command}'\n\n{USAGE}", file=sys.stderr)
         return 2
     clear_config_dirs()  # --config-dir folders belong to one command line
+    trust.reset()  # and so do the code files and runs it trusts
     try:
+        # trust=... is racekit's, taken out before Hydra sees the overrides; the files the user's own overrides
+        # name are code the user named (racekit.core.trust).
+        rest, allowed, whole = trust.split_trust(rest)
+        trust.allow([*allowed, *trust.named_files(rest)], whole=whole)
         load_plugins()
         return commands[command](rest)
     except RacekitError as exc:

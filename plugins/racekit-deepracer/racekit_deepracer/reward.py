@@ -11,8 +11,10 @@ on the terminal step, and its value is the step's reward unchanged. A function t
 inside the env's step, before the learner receives anything, so no bad value reaches it and the last checkpoint is
 left as it was.
 
-The file is ordinary Python and runs with your permissions: load only files you trust (DeepRacer's console checked
-imports; racekit does not).
+The file is ordinary Python and runs with your permissions: racekit runs it only when you name it on the command
+line (``reward.file=PATH``), allow it (``trust=PATH``), or resume or evaluate a run of yours that ran it; a file
+named only inside a shared config or run is refused (docs/trust.md). DeepRacer's console checked imports; racekit
+does not.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from racekit.api import REWARDS, RacekitError, RewardTerm, StepContext, TermParams, World
+from racekit.api import REWARDS, RacekitError, RewardTerm, StepContext, TermParams, World, check_code
 from racekit_deepracer.modelfiles import write_model_files
 from racekit_deepracer.params import Session
 from racekit_deepracer.simtrace import SimTraceWriter, run_dir
@@ -185,6 +187,8 @@ def call_reward(fn: Callable[[dict[str, Any]], Any], path: Path, params: dict[st
 def deepracer(params: DeepRacerRewardParams, world: World) -> RewardTerm:
     """A DeepRacer reward_function(params) file (reward.file=PATH or reward.sample=ex1), called as DeepRacer does."""
     path = params.path
+    if params.file is not None:  # the shipped samples are the plugin's own code; a file is run only if allowed
+        check_code(path, "reward.file")
     # One copy per car (DeepRacer: one per worker), made as the batch's size becomes known; the first is loaded
     # now so that a broken file stops the run before anything is built.
     fns = [load_reward_function(path)]
