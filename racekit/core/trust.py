@@ -71,7 +71,10 @@ def check_data(cfg: Any) -> None:
             )
     if isinstance(hydra, Mapping):
         if hydra.get("callbacks"):
-            names = ", ".join(map(str, hydra["callbacks"]))
+            callbacks = hydra["callbacks"]
+            names = ", ".join(
+                f"{name}: {c.get('_target_', '?') if isinstance(c, Mapping) else c}" for name, c in callbacks.items()
+            ) if isinstance(callbacks, Mapping) else str(callbacks)  # fmt: skip
             problems.append(
                 f"hydra.callbacks: Hydra callbacks run code named by the config ({names}); "
                 "racekit refuses them (a shared config or run must stay data)"
