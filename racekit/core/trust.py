@@ -272,38 +272,48 @@ def _mac(key: bytes, content: str) -> str:
     return hmac.new(key, content.encode(), hashlib.sha256).hexdigest()
 
 
-def _read(run: Path) -> dict[str, str]:
+def _read(run: Path) -> list[tuple[str, str]]:
+    """The run's record: (HMAC of a file's SHA-256, the file's name in models/ or a code file's path) pairs."""
     try:
         data = json.loads((run / RECORD_NAME).read_text())
     except (OSError, ValueError):
-        return {}
-    entries = data.get("macs") if isinstance(data, dict) else None
-    return {str(k): str(v) for k, v in entries.items()} if isinstance(entries, dict) else {}
+        return []
+    entries = data.get("files") if isinstance(data, dict) else None
+    if not isinstance(entries, list):
+        return []
+    return [(str(e["mac"]), str(e["name"])) for e in entries if isinstance(e, dict) and {"mac", "name"} <= set(e)]
 
 
 def record(run: Path, files: Iterable[Path], names: Mapping[Path, str] | None = None) -> None:
     """Add ``files``' contents to the run's ``trust.json`` (signed with this user's key); entries of files that are
     gone are dropped. Called on a temporary file before it is renamed into place, so a kill leaves no model
-    unrecorded."""
+    unrecorded.
+
+    Args:
+        run: the run directory.
+        files: the files whose content to record.
+        names: the name each is recorded under (a temporary file's final name); default its resolved path.
+    """
     key = _key()
     if key is None or not run.is_dir():
         return
     # Keep what still exists (by name in models/, or a code file's path): stale checkpoints go after each save.
-    entries = {m: n for m, n in _read(run).items() if (run / "models" / n).exists() or Path(n).is_file()}
+    entries = [(m, n) for m, n in _read(run) if (run / "models" / n).exists() or Path(n).is_file()]
     for path in files:
-        entries[_mac(key, digest(path))] = (names or {}).get(path, str(path.resolve()))
-    target = run / RECORD_NAME
+        entry = (_mac(key, digest(path)), (names or {}).get(path, str(path.resolve())))
+        if entry not in entries:
+            entries.append(entry)
     fd, tmp = tempfile.mkstemp(dir=run, prefix=f".{RECORD_NAME}.", suffix=".tmp")
     with os.fdopen(fd, "w") as handle:
-        json.dump({"about": "SHA-256 HMACs of files racekit wrote or ran for this run (docs/trust.md)",
-                   "macs": entries}, handle, indent=1)  # fmt: skip
-    os.replace(tmp, target)
+        about = "HMACs (this user's key) of the SHA-256 of files racekit wrote or ran for this run; docs/trust.md"
+        json.dump({"about": about, "files": [{"name": n, "mac": m} for m, n in entries]}, handle, indent=1)
+    os.replace(tmp, run / RECORD_NAME)
 
 
 def is_recorded(run: Path, path: Path) -> bool:
     """Whether ``path``'s content is in the run's record under this user's key."""
     key = _key()
-    return key is not None and _mac(key, digest(path)) in _read(run)
+    return key is not None and _mac(key, digest(path)) in {m for m, _ in _read(run)}
 
 
 def is_trusted(run: Path, path: Path) -> bool:

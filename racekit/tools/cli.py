@@ -367,10 +367,12 @@ def evaluate_command(args: list[str]) -> int:
                 available = run.saved_models()
                 raise CheckpointError(f"{model_path}: no such model. Available: {', '.join(available) or 'none'}")
             entry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
-            model = load_model(
-                entry, model_path, None, spec.device, run.root,
-                fresh=lambda spec=spec, entry=entry: make_model(spec, entry, RaceVecEnv(spec, 1, seed=spec.seed), 1),
-            )  # fmt: skip
+
+            def fresh(spec: Any = spec, entry: Any = entry) -> Any:
+                """A new model from the run's config: its pickled parts stand in for an untrusted file's."""
+                return make_model(spec, entry, RaceVecEnv(spec, 1, seed=spec.seed), 1)
+
+            model = load_model(entry, model_path, None, spec.device, run.root, fresh)
             # One folder per evaluation, named by what was asked (figures options aside), so several evaluations
             # of one run (other cars, other stages) sit side by side for `racekit report`.
             named = [*overrides, *([f"episodes={episodes}"] if episodes else [])]

@@ -64,8 +64,8 @@ def test_own_run_evaluates_as_saved_and_a_tampered_copy_runs_no_pickle(
     trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     # The run racekit trained here: every model and buffer is in its signed record; evaluated with no flag.
-    record = json.loads((trained / "trust.json").read_text())["macs"]
-    assert {"final.zip", "stage_0.zip", "stage_1.zip", "stage_1_replay_buffer.pkl"} <= set(record.values())
+    record = json.loads((trained / "trust.json").read_text())["files"]
+    assert {"final.zip", "stage_0.zip", "stage_1.zip", "stage_1_replay_buffer.pkl"} <= {e["name"] for e in record}
     capsys.readouterr()
     assert main(["evaluate", str(trained), "model=final"]) == 0
     assert "weights only" not in capsys.readouterr().out
