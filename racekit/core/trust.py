@@ -89,7 +89,7 @@ def check_data(cfg: Any) -> None:
         for section in ("job_logging", "hydra_logging"):
             for path, value in _walk(hydra.get(section) or {}, f"hydra.{section}"):
                 leaf = path.rsplit(".", 1)[-1]
-                if leaf == "()" or (leaf == "class" and not _logging_class(str(value))):
+                if leaf in ("()", "class") and not _logging_class(str(value)):
                     problems.append(
                         f"{path}: {value}: a logging factory outside {', '.join(_LOGGING_MODULES)} runs code; refused"
                     )
