@@ -188,8 +188,10 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
         # (plain Hydra apps fail so too): Hydra's help depends on the hydra.* overrides only.
         overrides = [o for o in overrides if o.lstrip("+~").startswith(("hydra.", "hydra/"))]
     # Flags first: Hydra's parser takes its flags before the overrides (racekit has already taken them from anywhere).
-    if not any(getattr(parsed, dest, None) for dest in _SHOW_FLAGS):  # showing a config runs none of it
-        check_run_config(overrides, multirun=bool(parsed.multirun))
+    if parsed.multirun and not any(getattr(parsed, dest, None) for dest in _SHOW_FLAGS):
+        # The sweep's master config, whose callbacks Hydra instantiates first (a single run's config was checked by
+        # check_options' composition); showing a config runs none of it.
+        check_run_config(overrides, multirun=True)
     sys.argv = [f"racekit {command}", *flags, *overrides]
     try:
         _train_task()
