@@ -18,9 +18,10 @@ setup: $(BIN)/racekit
 train: setup
 	$(BIN)/racekit train $(ARGS)
 
-# The suite runs on every core (pytest-xdist, JOBS=auto, the default and CI's); JOBS=0: one process. loadgroup
+# JOBS=0 (the default and CI's): one process; JOBS=auto: every core (pytest-xdist; a worker's captured stdout is
+# still closed by some test under xdist, so it is not yet the default). loadgroup
 # keeps the tests that share one trained run (@pytest.mark.xdist_group) on one worker, so it is trained once.
-JOBS ?= auto
+JOBS ?= 0
 test: setup
 	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup $(ARGS)
 

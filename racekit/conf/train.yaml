@@ -1,7 +1,6 @@
 # racekit's primary config: `racekit train` composes this with the groups below and your overrides. The groups
-# below are the base every preset starts from (the thesis's formulation); `racekit train` with no overrides trains
-# the default preset, experiment=racing_batched (the racing formulation, PPO on 128 cars), the fastest pure-RL
-# agent measured (docs/results/learning/). `experiment=thesis_formulation` is the base alone.
+# below are the base every preset starts from (the thesis's formulation); experiment=racing_batched (the racing
+# formulation, PPO on 128 cars) is the fastest pure-RL agent measured (docs/results/learning/).
 defaults:
   - backend: simple2d
   - track: oval
@@ -15,7 +14,7 @@ defaults:
   - demo: none
   - _self_
   # after _self_: an experiment preset's values (name, env.action_hz, ...) override this file's defaults
-  - experiment: racing_batched
+  - experiment: null
 
 name: default
 # reference results `racekit report` sets beside this run's (racekit/data/NAME.yaml, package:path or a path)
