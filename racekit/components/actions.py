@@ -6,6 +6,8 @@ An action map owns the gymnasium action space of one car and turns a batch of ac
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numba
 import numpy as np
 from gymnasium import spaces
@@ -26,6 +28,10 @@ class ActionMap:
     """
 
     space: spaces.Space
+    #: Columns this action map appends to every observation (``action=residual``: the baseline's command).
+    obs_size: int = 0
+    #: Whether the env must hand this map a baseline controller (:meth:`set_baseline`) before it steps.
+    needs_baseline: bool = False
     #: The backend's live car state, set by the env once the backend exists (:meth:`bind`), for action spaces
     #: that close a loop on the car (a speed command turned into throttle and brake). None until bound.
     state: CarState | None = None
@@ -41,12 +47,34 @@ class ActionMap:
     def reset(self, index: np.ndarray) -> None:
         """Forget per-car state for cars ``index`` (a new episode)."""
 
+    def set_baseline(self, controller: BaselineController) -> None:
+        """The controller whose command this map corrects (the env calls this where :attr:`needs_baseline`)."""
+        raise NotImplementedError(f"{type(self).__name__} takes no baseline controller")
+
+    def observation(self, rows: np.ndarray) -> np.ndarray:
+        """The ``(N, obs_size)`` columns appended to the batch's observations, cars ``rows`` measured afresh (the
+        others as last measured); the env calls it wherever it observes, after the cars have moved or been placed."""
+        return np.zeros((self.n, 0), dtype=np.float32)
+
     def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
         """Map ``(N, ...)`` actions to controls; also return the steering rate as a fraction of its maximum."""
         raise NotImplementedError
 
 
 ACTIONS: Registry[ActionMap] = Registry("action space")
+
+
+class BaselineController(Protocol):
+    """A classical controller of the whole batch, in the ``direct`` action's box (the lap-time wing's LQR baseline
+    is one; the env gets it through :mod:`racekit.envs.baseline_hook`)."""
+
+    def reset(self, index: np.ndarray) -> None:
+        """Cars ``index`` start new episodes (where they stand now or after the next placement)."""
+
+    def command(self, index: np.ndarray) -> np.ndarray:
+        """``(len(index), 2)`` commands (pedal axis, steering share of full lock) in [-1, 1] for cars ``index`` as
+        they stand now; called once per car and action step, so a stateful controller advances with each call."""
+        ...
 
 
 def _unit(a: np.ndarray) -> np.ndarray:
@@ -208,3 +236,74 @@ class ThrottleGrip(ActionMap):
 def throttle_grip(params: GripParams, world: World, n: int) -> ActionMap:
     """Box(2) throttle/brake and lateral acceleration as a share of the tyres' grip at the current speed."""
     return ThrottleGrip(params, world, n)
+
+
+class ResidualParams(Params):
+    """The residual action space: the policy corrects the classical baseline's command.
+
+    Args:
+        scale_throttle: the pedal axis's correction for a full-scale action, share of the axis's half range (the
+            box is [-1, 1]: 0.3 moves the pedal by up to 0.3 either way).
+        scale_steer: the steering correction for a full-scale action, share of full lock.
+        observe_baseline: append the baseline's command (pedal, steering) to the observation, so the policy knows
+            what it corrects.
+    """
+
+    scale_throttle: float = Field(0.3, ge=0.0, le=2.0)
+    scale_steer: float = Field(0.1, ge=0.0, le=2.0)
+    observe_baseline: bool = True
+
+
+class ThrottleSteerResidual(ActionMap):
+    """Box(2) in [-1, 1]: a correction ``scale * a`` added to the baseline controller's command (pedal axis and
+    steering angle as ``action=direct`` expresses them), the sum clipped to the box.
+
+    The baseline's command for the next step is measured wherever the env observes (after a step, after a
+    placement), so the observation can carry it and the step applies exactly what the policy saw. A zero action
+    drives the baseline itself.
+    """
+
+    needs_baseline = True
+
+    def __init__(self, params: ResidualParams, world: World, n: int) -> None:
+        super().__init__(world, n)
+        self.space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.scale = np.array([params.scale_throttle, params.scale_steer])
+        self.obs_size = 2 if params.observe_baseline else 0
+        self.previous = np.zeros(n)
+        #: The baseline's current command per car, as the float32 action the baseline driver hands ``direct``.
+        self.command = np.zeros((n, 2))
+        self.baseline: BaselineController | None = None
+
+    def set_baseline(self, controller: BaselineController) -> None:
+        self.baseline = controller
+
+    def reset(self, index: np.ndarray) -> None:
+        self.previous[index] = 0.0
+        if self.baseline is not None:
+            self.baseline.reset(np.asarray(index))
+
+    def refresh(self, rows: np.ndarray) -> None:
+        """Measure the baseline's command for cars ``rows`` as they stand now."""
+        assert self.baseline is not None, "action=residual: the env hands the map its baseline (set_baseline)"
+        # Through float32, as the baseline's own action reaches action=direct: a zero correction then drives
+        # exactly the baseline's lap.
+        self.command[rows] = np.asarray(self.baseline.command(rows), dtype=np.float32)
+
+    def observation(self, rows: np.ndarray) -> np.ndarray:
+        self.refresh(rows)
+        return self.command[:, : self.obs_size].astype(np.float32)
+
+    def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
+        a = _unit(np.asarray(actions, dtype=np.float64).reshape(self.n, 2))
+        cmd = _unit(self.command + a * self.scale)
+        throttle, brake = _pedals(cmd[:, 0])
+        rate = (cmd[:, 1] - self.previous) / 2.0
+        self.previous = cmd[:, 1].copy()
+        return Controls(throttle=throttle, brake=brake, steer=cmd[:, 1] * self.world.vehicle.max_steer_rad), rate
+
+
+@ACTIONS.register("throttle_steer_residual", ResidualParams)
+def throttle_steer_residual(params: ResidualParams, world: World, n: int) -> ActionMap:
+    """Box(2) correction of the LQR baseline's throttle/brake and steering angle (scale x action, clipped)."""
+    return ThrottleSteerResidual(params, world, n)

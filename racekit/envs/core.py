@@ -24,6 +24,7 @@ from racekit.components.rewards import REWARDS
 from racekit.components.terminations import TERMINATIONS
 from racekit.core.errors import ActionError
 from racekit.core.spec import ExperimentSpec, RandomStart
+from racekit.envs.baseline_hook import baseline_controller_for
 from racekit.envs.start_plan import StartPlan
 from racekit.tracks import TRACKS, Track
 
@@ -121,14 +122,20 @@ class RaceCore:
         self.observers = [OBSERVATIONS.get(c.type).factory(c.params, self.world) for c in spec.observation.values()]
         self.action_map: ActionMap = ACTIONS.get(spec.action.type).factory(spec.action.params, self.world, n)
         self.action_map.bind(self.backend.state)
+        self._extra = self.action_map.obs_size  # observation columns the action map appends
+        # Whether the action map measures at every observation (its columns, or a baseline's command it keeps).
+        self._measure = bool(self._extra) or self.action_map.needs_baseline
         self.rewards = [REWARDS.get(c.type).factory(c.params, self.world) for c in spec.reward.values()]
         self.terminations = [
             (name, TERMINATIONS.get(c.type).factory(c.params, self.world)) for name, c in spec.termination.items()
         ]
         low = np.concatenate([o.low for o in self.observers])
         high = np.concatenate([o.high for o in self.observers])
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self._obs_low, self._obs_high = self.observation_space.low, self.observation_space.high
+        extra_low, extra_high = np.full(self._extra, -1.0, np.float32), np.full(self._extra, 1.0, np.float32)
+        self.observation_space = spaces.Box(
+            np.concatenate([low, extra_low]), np.concatenate([high, extra_high]), dtype=np.float32
+        )
+        self._obs_low, self._obs_high = low.astype(np.float32), high.astype(np.float32)
         ends = np.cumsum([0] + [o.size for o in self.observers])
         self._obs_columns = [slice(int(a), int(b)) for a, b in itertools.pairwise(ends)]
         self.action_space = self.action_map.space
@@ -167,6 +174,10 @@ class RaceCore:
         #: plugin's) or ``compiled=False``.
         self.fused = FusedPlan.build(self.observers, self.rewards, self.terminations, n) if compiled else None
         self._obs_dim = int(self._obs_low.shape[0])
+        self._all = np.arange(n)
+        if self.action_map.needs_baseline:
+            # After everything else: the provider reads the built core (its spec, track and backend state).
+            self.action_map.set_baseline(baseline_controller_for(self))
 
     # -- stage -------------------------------------------------------------------------------------------------
 
@@ -216,7 +227,7 @@ class RaceCore:
             obs = self._last_obs.copy()
             obs[idx] = self._observe(self._subset_context(idx))
         self._last_obs = obs
-        return obs
+        return self._with_extra(obs, idx)
 
     def observe(self) -> np.ndarray:
         """The whole batch's observations as the cars stand now (after a caller placed them on the backend by hand
@@ -229,7 +240,15 @@ class RaceCore:
         else:
             obs = self._observe(self._subset_context(rows))
         self._last_obs = obs
-        return obs
+        return self._with_extra(obs, rows)
+
+    def _with_extra(self, obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """``obs`` with the action map's columns (cars ``rows`` measured afresh); ``obs`` itself where it has none.
+        The stored previous observation keeps the components' columns only (the compiled step's width)."""
+        if not self._measure:
+            return obs
+        columns = self.action_map.observation(np.asarray(rows))
+        return np.concatenate([obs, columns], axis=1) if columns.shape[1] else obs
 
     def _subset_context(self, idx: np.ndarray) -> StepContext:
         """A context of cars ``idx`` only, at rest (for observing fresh episodes)."""
@@ -390,6 +409,7 @@ class RaceCore:
                 obs, reward, code,
             )  # fmt: skip
             self._last_obs = obs
+            obs = self._with_extra(obs, self._all) if self._measure else obs
             return self._ended(code, before, obs, reward) if ended else self._running(obs, reward)
         ctx = self._context(np.asarray(actions), steer_rate, before=before)
 
@@ -417,6 +437,7 @@ class RaceCore:
         for reward_term in self.rewards:
             reward += reward_term(ctx)
         obs = self._last_obs = self._observe(ctx)
+        obs = self._with_extra(obs, self._all) if self._measure else obs
         if code_or_none is None:
             return self._running(obs, reward)
         return self._ended(code_or_none, before, obs, reward)

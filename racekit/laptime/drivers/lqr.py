@@ -31,6 +31,8 @@ from racekit.laptime.gearbox import gear_force
 from racekit.laptime.singletrack import CONTROLS, STATES, node_model
 from racekit.tracks.angles import wrap_angle
 
+# The action types whose box the tracker's command is in: direct's, and the residual's (it adds a correction).
+STEERING_ANGLE_ACTIONS = ("throttle_steer", "throttle_steer_residual")
 _N_X, _N_U = len(STATES), 3  # feedback acts on the three commands; the load-transfer acceleration is held
 
 
@@ -122,7 +124,7 @@ class LqrTracker:
         steer_tolerance: float = 0.1,
         pedal_tolerance: float = 0.1,
     ) -> None:
-        if env.core.spec.action.type != "throttle_steer":
+        if env.core.spec.action.type not in STEERING_ANGLE_ACTIONS:
             raise ConfigError(
                 f"the LQR replay commands a steering angle: action=direct, not action={env.core.spec.action.type}"
             )

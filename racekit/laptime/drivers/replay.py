@@ -280,13 +280,27 @@ def standing_driver(env: RaceEnv, entry: LimitEntry, plan: ReplayPlan) -> Launch
         entry: the limit entry (its ``line``; the standing plan is kept in it).
         plan: the flying plan.
     """
-    gain = LAUNCH_SPEED_GAIN / max(float(np.median(plan.states["vx"])), 1e-3)
-    flying = LqrTracker(env, plan)
-    # Where the env puts the car at rest, against the plan's line.
+    # Where the env puts the car at rest.
     env.core.set_stage(1.0, random_start=None)
     env.reset(seed=0)
     st = env.core.backend.state
-    _, n0, xi0 = flying.locate(float(st.x[0]), float(st.y[0]), float(st.yaw[0]))
+    return standing_driver_at(env, entry, plan, float(st.x[0]), float(st.y[0]), float(st.yaw[0]))
+
+
+def standing_driver_at(env: Any, entry: LimitEntry, plan: ReplayPlan, x: float, y: float, yaw: float) -> LaunchThenTrack:
+    """:func:`standing_driver` for a car standing at ``(x, y)`` heading ``yaw`` (the env is not reset here).
+
+    Args:
+        env: the env, or anything with its ``core`` (``action=direct`` or ``action=residual``).
+        entry: the limit entry.
+        plan: the flying plan.
+        x, y: the standing car's position, m.
+        yaw: its heading, rad.
+    """
+    gain = LAUNCH_SPEED_GAIN / max(float(np.median(plan.states["vx"])), 1e-3)
+    flying = LqrTracker(env, plan)
+    # The car's pose against the plan's line.
+    _, n0, xi0 = flying.locate(x, y, yaw)
     flying.reset()
     standing, stats = standing_plan(env.core.track, env.core.world.vehicle, entry, plan, n0, xi0)
     if standing is None:  # the launch on T_ref's line, then the flying plan
