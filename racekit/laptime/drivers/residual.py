@@ -28,6 +28,10 @@ from racekit.laptime.limit import solve_limit
 # Below this speed a new episode's car counts as standing: the launch drives it, not the flying tracker.
 STANDING_SPEED_MPS = 0.5
 
+# The standing drivers built in this process, by limit entry and action rate: the LQR gains take a few seconds to
+# compute, and a run builds an env for every selection lap.
+_TEMPLATES: dict[tuple[str, float], LaunchThenTrack] = {}
+
 
 class _CarState:
     """Car ``i`` of a batch's live state as the scalar drivers read it (each field a length-1 view, index 0)."""
@@ -126,11 +130,15 @@ def baseline_for_core(core: Any) -> BatchBaseline:
     plan, stats = replay_plan(track, vehicle, entry)
     if plan is None:
         raise ConfigError(f"action=residual: no replay plan for {vehicle.name} on {track.name} ({stats})")
-    # The standing plan starts where the env puts a car at rest at the start line.
-    points, heading, *_ = track.frame_at(np.zeros(1))
-    template = standing_driver_at(_CarEnv(core, 0), entry, plan, float(points[0, 0]), float(points[0, 1]), float(heading[0]))
-    if (entry.get("replay_plan"), entry.get("standing_plan")) != kept:
-        cache.store(entry["key"], entry)  # solved here: kept for the next env
+    key = (entry["key"], spec.env.action_hz)
+    template = _TEMPLATES.get(key)
+    if template is None:
+        # The standing plan starts where the env puts a car at rest at the start line.
+        points, heading, *_ = track.frame_at(np.zeros(1))
+        x, y, yaw = float(points[0, 0]), float(points[0, 1]), float(heading[0])
+        template = _TEMPLATES[key] = standing_driver_at(_CarEnv(core, 0), entry, plan, x, y, yaw)
+        if (entry.get("replay_plan"), entry.get("standing_plan")) != kept:
+            cache.store(entry["key"], entry)  # solved here: kept for the next env
     return BatchBaseline(core, template)
 
 
