@@ -287,7 +287,9 @@ def standing_driver(env: RaceEnv, entry: LimitEntry, plan: ReplayPlan) -> Launch
     return standing_driver_at(env, entry, plan, float(st.x[0]), float(st.y[0]), float(st.yaw[0]))
 
 
-def standing_driver_at(env: Any, entry: LimitEntry, plan: ReplayPlan, x: float, y: float, yaw: float) -> LaunchThenTrack:
+def standing_driver_at(
+    env: Any, entry: LimitEntry, plan: ReplayPlan, x: float, y: float, yaw: float
+) -> LaunchThenTrack:
     """:func:`standing_driver` for a car standing at ``(x, y)`` heading ``yaw`` (the env is not reset here).
 
     Args:

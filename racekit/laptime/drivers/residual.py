@@ -7,8 +7,8 @@ launch, the standing plan's tracker, half way round the flying plan's. A car tha
 ``curriculum=racing``, anywhere on the lap) is driven by the flying plan's tracker, which finds its reference point
 by a global nearest-chord search at the episode's first step and follows it by arc length from there.
 
-The controllers are scalar, called car by car (about 40-90 us each, see docs/residual.md); they are evaluated once
-per action step, when the env observes.
+The controllers are scalar, called car by car (about 0.35 ms each on the 2-core machine, see docs/residual.md);
+they run once per action step, when the env observes.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 from racekit.core.errors import ConfigError
 from racekit.envs.baseline_hook import register_baseline
 from racekit.laptime import cache
-from racekit.laptime.drivers.lqr import LaunchThenTrack, LqrTracker
+from racekit.laptime.drivers.lqr import LaunchThenTrack
 from racekit.laptime.drivers.replay import replay_plan, standing_driver_at
 from racekit.laptime.limit import solve_limit
 
