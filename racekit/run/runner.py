@@ -28,7 +28,7 @@ from racekit.envs.core import track_name
 from racekit.envs.vec_env import RaceVecEnv
 from racekit.run.budget import learn_exactly
 from racekit.run.checkpoints import Progress, atomic_write, remove_stale
-from racekit.run.demo_buffer import DemoReplayBuffer
+from racekit.run.demo_buffer import DemoReplayBuffer, NStepDemoReplayBuffer
 from racekit.run.demo_hook import Demonstrations, demonstrations_for
 from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
@@ -186,10 +186,9 @@ def make_model(
     if demos is not None:
         if not entry.off_policy:
             raise ConfigError(f"demo={spec.demo.source}: demonstrations need an off-policy algorithm (sac, td3)")
-        if "replay_buffer_class" in kwargs:
-            raise ConfigError(f"demo={spec.demo.source}: demonstrations are one-step transitions; set algo.n_step=1")
-        kwargs["replay_buffer_class"] = DemoReplayBuffer
-        kwargs["replay_buffer_kwargs"] = {"demonstrations": demos, "share": spec.demo.share}
+        n_step = kwargs.get("replay_buffer_kwargs", {})
+        kwargs["replay_buffer_class"] = NStepDemoReplayBuffer if n_step else DemoReplayBuffer
+        kwargs["replay_buffer_kwargs"] = {**n_step, "demonstrations": demos, "share": spec.demo.share}
     return entry.cls(spec.algo.params.policy, env, seed=spec.seed, device=spec.device, **kwargs)
 
 

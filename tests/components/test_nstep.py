@@ -8,8 +8,8 @@ from stable_baselines3.common.buffers import NStepReplayBuffer
 
 from racekit.components.algos import ALGOS
 from racekit.core.config import load_spec
-from racekit.core.errors import ConfigError
 from racekit.envs.vec_env import RaceVecEnv
+from racekit.run.demo_buffer import NStepDemoReplayBuffer
 from racekit.run.demo_hook import Demonstrations
 from racekit.run.runner import make_model
 
@@ -40,14 +40,21 @@ def test_three_step_targets_sum_three_discounted_rewards() -> None:
     env.close()
 
 
-def test_demonstrations_refuse_n_step_targets() -> None:
-    spec = load_spec(["experiment=racing", "demo=baseline", "algo.n_step=3"])
-    env = RaceVecEnv(spec, 1)
+def test_demonstrations_mix_one_step_rows_into_n_step_batches() -> None:
+    spec = load_spec(["experiment=racing", "demo=baseline", "algo.n_step=3", "algo.learning_starts=10000"])
+    env = RaceVecEnv(spec, 1, seed=2)
     dim, act = env.observation_space.shape[0], env.action_space.shape[0]
     demos = Demonstrations(
-        np.zeros((4, dim), np.float32), np.zeros((4, act), np.float32), np.zeros(4), np.zeros((4, dim), np.float32),
+        np.ones((4, dim), np.float32), np.zeros((4, act), np.float32), np.full(4, 7.0), np.ones((4, dim), np.float32),
         np.zeros(4, bool), (),
     )  # fmt: skip
-    with pytest.raises(ConfigError, match="n_step=1"):
-        make_model(spec, ALGOS.get(spec.algo.type).factory(spec.algo.params), env, 100, demos=demos)
+    model = make_model(spec, ALGOS.get(spec.algo.type).factory(spec.algo.params), env, 400, demos=demos)
+    model.learn(200)
+    assert isinstance(model.replay_buffer, NStepDemoReplayBuffer) and model.replay_buffer.n_steps == 3
+    batch = model.replay_buffer.sample(64)
+    gamma = spec.algo.params.gamma
+    demo_rows = batch.rewards[:, 0] == 7.0  # the demonstrations' reward, which no env step pays
+    assert int(demo_rows.sum()) == round(64 * spec.demo.share)
+    assert np.allclose(batch.discounts[demo_rows].numpy(), gamma)  # one step, bootstrapped once
+    assert np.isclose(batch.discounts[~demo_rows].numpy(), gamma**3).mean() > 0.5
     env.close()
