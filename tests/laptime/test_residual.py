@@ -62,7 +62,8 @@ def test_a_correction_moves_the_command_by_its_scale_and_plan_starts_are_tracked
     for _ in range(41):  # 8 s at 5 Hz
         alive &= ~core.step(np.zeros((8, 2))).terminated
     assert alive.sum() >= 4
-    assert (core.snap.distance - start)[alive].min() > 0.3 * core.track.length
+    # ...and those that stay on drive on at speed: over 15 m/s on average (the plan's slowest apex is 21.5 m/s).
+    assert (core.snap.distance - start)[alive].min() > 8.0 * 15.0
 
 
 @pytest.mark.slow
