@@ -9,10 +9,10 @@ own data grows around it. With ``algo.n_step > 1`` the agent's own rows carry n-
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import torch
-from gymnasium import spaces
 from stable_baselines3.common.buffers import NStepReplayBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
@@ -24,28 +24,13 @@ class DemoReplayBuffer(ReplayBuffer):
     """SB3's replay buffer with ``share`` of every sampled batch taken from ``demonstrations``.
 
     Args:
-        buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage,
-            handle_timeout_termination: as :class:`stable_baselines3.common.buffers.ReplayBuffer`.
+        args, kwargs: as :class:`stable_baselines3.common.buffers.ReplayBuffer`.
         demonstrations: the fixed transitions.
         share: the share of each batch drawn from them (RLPD: 0.5).
     """
 
-    def __init__(
-        self,
-        buffer_size: int,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
-        device: torch.device | str = "auto",
-        n_envs: int = 1,
-        optimize_memory_usage: bool = False,
-        handle_timeout_termination: bool = True,
-        demonstrations: Demonstrations | None = None,
-        share: float = 0.5,
-    ) -> None:
-        super().__init__(
-            buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage,
-            handle_timeout_termination,
-        )  # fmt: skip
+    def __init__(self, *args: Any, demonstrations: Demonstrations | None = None, share: float = 0.5, **kwargs: Any):
+        super().__init__(*args, **kwargs)
         self.demonstrations = demonstrations
         self.share = share
 
@@ -58,30 +43,13 @@ class NStepDemoReplayBuffer(NStepReplayBuffer):
     demonstrations' one-step rows with the discount ``gamma``.
 
     Args:
-        buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage,
-            handle_timeout_termination, n_steps, gamma: as :class:`stable_baselines3.common.buffers.NStepReplayBuffer`.
+        args, kwargs: as :class:`stable_baselines3.common.buffers.NStepReplayBuffer` (``n_steps``, ``gamma``).
         demonstrations: the fixed transitions.
         share: the share of each batch drawn from them.
     """
 
-    def __init__(
-        self,
-        buffer_size: int,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
-        device: torch.device | str = "auto",
-        n_envs: int = 1,
-        optimize_memory_usage: bool = False,
-        handle_timeout_termination: bool = True,
-        n_steps: int = 3,
-        gamma: float = 0.99,
-        demonstrations: Demonstrations | None = None,
-        share: float = 0.5,
-    ) -> None:
-        super().__init__(
-            buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage,
-            handle_timeout_termination, n_steps=n_steps, gamma=gamma,
-        )  # fmt: skip
+    def __init__(self, *args: Any, demonstrations: Demonstrations | None = None, share: float = 0.5, **kwargs: Any):
+        super().__init__(*args, **kwargs)
         self.demonstrations = demonstrations
         self.share = share
 
