@@ -1,6 +1,6 @@
 """The hook through which the lap-time wing hands the env its baseline controller (``action=residual``).
 
-As :mod:`racekit.run.plan_hook`: the classical baseline (the LQR tracker on the limit's plan) lives in the lap-time
+As :mod:`racekit.envs.start_plan`: the classical baseline (the LQR tracker on the limit's plan) lives in the lap-time
 wing, above the env; the wing registers its provider when imported, and the first lookup with nothing registered
 imports :data:`BUILTIN_BASELINE` by name. :class:`~racekit.envs.core.RaceCore` asks where its action map
 ``needs_baseline``.

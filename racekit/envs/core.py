@@ -25,7 +25,7 @@ from racekit.components.terminations import TERMINATIONS
 from racekit.core.errors import ActionError
 from racekit.core.spec import ExperimentSpec, RandomStart
 from racekit.envs.baseline_hook import baseline_controller_for
-from racekit.envs.start_plan import StartPlan
+from racekit.envs.start_plan import StartPlan, start_plan_for
 from racekit.tracks import TRACKS, Track
 
 # The kind codes as plain ints: numpy compares an array with an IntEnum member about 3x slower than with an int.
@@ -142,6 +142,7 @@ class RaceCore:
         self.rng = np.random.default_rng(seed)
         self._starts = 0  # episodes placed so far, for RandomStart.advance_fraction
         self.start_plan: StartPlan | None = None  # random_start.from_plan's poses (set_start_plan)
+        self._plan_asked = False  # the plan was handed over, or asked of the lap-time wing (once)
         self._warned_no_plan = False
         first = spec.curriculum.stages[0]
         self.set_stage(first.fraction, first.increment, first.final_fraction, spec.curriculum.random_start)
@@ -200,9 +201,11 @@ class RaceCore:
         self.world.shared["stage"] = {"fraction": fraction, "random_start": random_start}
 
     def set_start_plan(self, plan: StartPlan | None) -> None:
-        """The poses and speeds that ``random_start.from_plan`` draws training starts from (None: none; such
-        starts then fall back to the centre line, with a warning)."""
+        """The poses and speeds that ``random_start.from_plan`` draws training starts from, instead of the plan the
+        core would ask the lap-time wing for at its first such start (None: none; such starts then fall back to
+        the centre line, with a warning)."""
         self.start_plan = plan
+        self._plan_asked = True
 
     # -- reset -------------------------------------------------------------------------------------------------
 
@@ -274,11 +277,15 @@ class RaceCore:
 
     def _place(self, idx: np.ndarray) -> None:
         track, rs, k = self.track, self.random_start, idx.size
+        if rs.enabled and rs.from_plan and not self._plan_asked:
+            # A core built by hand (gymnasium.make, a notebook) starts where racekit train's would: the limit's plan
+            # (solved once per track and car, then cached).
+            self.set_start_plan(start_plan_for(self.spec, track))
         plan = self.start_plan if (rs.enabled and rs.from_plan) else None
         if rs.enabled and rs.from_plan and plan is None and not self._warned_no_plan:
             warnings.warn(
-                "curriculum.random_start.from_plan: no plan was handed to the env (set_start_plan); starting on "
-                "the centre line instead",
+                "curriculum.random_start.from_plan: no plan of the limit for this car and backend (or None was "
+                "handed to set_start_plan); starting on the centre line instead",
                 stacklevel=2,
             )
             self._warned_no_plan = True

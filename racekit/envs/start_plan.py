@@ -1,17 +1,25 @@
 """Where training episodes may start when they start on the physical limit's plan (``random_start.from_plan``).
 
 The plan is the lap-time wing's: the ``T_ref`` racing line with its speeds. The env sits below that wing and never
-computes it; the runner hands it over (:meth:`racekit.envs.core.RaceCore.set_start_plan`), as does any user who
-builds an env and has a plan of their own.
+imports it: the wing registers its provider here when imported (:func:`register_plan`), and the first lookup with
+nothing registered imports :data:`BUILTIN_PLAN` by name. An env asks for its plan at its first from-plan start
+(:func:`start_plan_for`), so ``gymnasium.make`` users get the same starts as ``racekit train``; a caller with a plan
+of its own hands it over first (:meth:`racekit.envs.core.RaceCore.set_start_plan`).
 """
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from racekit.tracks import Track
+
+if TYPE_CHECKING:
+    from racekit.core.spec import ExperimentSpec
 
 
 @dataclass(frozen=True)
@@ -51,3 +59,28 @@ class StartPlan:
 
     def __len__(self) -> int:
         return int(self.x.shape[0])
+
+
+PlanProvider = Callable[["ExperimentSpec", Track], StartPlan | None]
+
+BUILTIN_PLAN = "racekit.laptime.limit"
+
+_providers: list[PlanProvider] = []
+
+
+def register_plan(provider: PlanProvider) -> None:
+    """Make ``provider`` answer :func:`start_plan_for` (the lap-time wing registers its own on import)."""
+    if provider not in _providers:
+        _providers.append(provider)
+
+
+def start_plan_for(spec: ExperimentSpec, track: Track) -> StartPlan | None:
+    """The plan of ``spec``'s car on ``track`` (None: the backend has none, or it could not be computed).
+
+    Args:
+        spec: the experiment (its vehicle and backend).
+        track: the track its cars drive.
+    """
+    if not _providers:
+        importlib.import_module(BUILTIN_PLAN)
+    return _providers[-1](spec, track) if _providers else None

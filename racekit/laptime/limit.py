@@ -17,7 +17,7 @@ from typing import Any, cast
 import numpy as np
 
 from racekit.core.spec import ExperimentSpec
-from racekit.envs.start_plan import StartPlan
+from racekit.envs.start_plan import StartPlan, register_plan
 from racekit.laptime import cache
 from racekit.laptime.entry import Check, LimitChecks, LimitEntry, LimitLine, LimitStats, QssStats, all_ok
 from racekit.laptime.envelope import Envelope, resistance
@@ -29,7 +29,6 @@ from racekit.laptime.qss import lap_time, speed_profile
 from racekit.laptime.reference import Reference, default_ds, reference_line, resample
 from racekit.laptime.singletrack import solve_single_track
 from racekit.run.limit_hook import NO_LIMIT, LimitPlan, LimitReference, register_limit
-from racekit.run.plan_hook import register_plan
 from racekit.tracks import Track
 from racekit.vehicles.params import VehicleParams
 
@@ -498,7 +497,7 @@ register_limit(evaluation_reference)
 
 
 def training_start_plan(spec: ExperimentSpec, track: Track) -> StartPlan | None:
-    """The racing line an evaluation's limit drove, as training starts (:mod:`racekit.run.plan_hook`): its points,
+    """The racing line an evaluation's limit drove, as training starts (:mod:`racekit.envs.start_plan`): its points,
     headings and speeds (the ``T_ref`` solution's where it converged, else the QSS line's)."""
     entry = limit_for_evaluation(track, spec.vehicle, spec.backend.type, spec.backend.params)
     if entry is None:

@@ -1,6 +1,6 @@
 """The hook through which the lap-time wing hands training its demonstrations (``demo=baseline``).
 
-As :mod:`racekit.run.plan_hook`: the classical baseline lives in the lap-time wing, above the run layer; the wing
+As :mod:`racekit.envs.start_plan`: the classical baseline lives in the lap-time wing, above the run layer; the wing
 registers its provider when imported, and the first lookup with nothing registered imports :data:`BUILTIN_DEMOS`.
 """
 

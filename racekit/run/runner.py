@@ -25,6 +25,7 @@ from racekit.components.algos import ALGOS, AlgoEntry
 from racekit.core.errors import ConfigError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs.core import track_name
+from racekit.envs.start_plan import start_plan_for
 from racekit.envs.vec_env import RaceVecEnv
 from racekit.run.budget import learn_exactly
 from racekit.run.checkpoints import Progress, atomic_write, remove_stale
@@ -33,7 +34,6 @@ from racekit.run.demo_hook import Demonstrations, demonstrations_for
 from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
 from racekit.run.model_files import load_model, load_replay_buffer
-from racekit.run.plan_hook import start_plan_for
 from racekit.run.rundir import RunDir
 from racekit.run.summary import EvalSummary, SummaryExtras
 from racekit.run.threads import configure_threads

@@ -130,13 +130,21 @@ def best_so_far(result: RunResult, xs: np.ndarray, by: str) -> np.ndarray:
     return out
 
 
-def baseline_ratio(track: str | None, out: Path) -> float | None:
-    """The classical baseline's ratio on the track (``racekit baseline``), None where it could not be driven."""
+def baseline_ratio(track: str | None, out: Path, vehicle: str | None = None) -> float | None:
+    """The classical baseline's ratio on the track (``racekit evaluate controller=baseline``), None where it could
+    not be driven.
+
+    Args:
+        track: the track option (None: the baseline's default).
+        out: the benchmark's folder (the baseline's run goes to ``baseline/``).
+        vehicle: the car the presets drove (None: the baseline's default car).
+    """
     target = out / "baseline"
     summary = target / "summary.json"
     if not summary.exists():
         args = [sys.executable, "-m", "racekit.tools.cli", "evaluate", "controller=baseline"]
         args += [f"track={track}"] if track else []
+        args += [f"vehicle={vehicle}"] if vehicle else []
         with open(out / "baseline.log", "w") as log:
             if subprocess.call([*args, f"out={target}"], stdout=log, stderr=log) != 0:
                 return None
@@ -296,7 +304,9 @@ def main(args: list[str]) -> int:
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         dirs = list(pool.map(lambda run: _train(run[0], run[1], out, wall_s, track, every, extra), runs))
     results = [_read(preset, seed, run_dir) for (preset, seed), run_dir in zip(runs, dirs, strict=True)]
-    baseline = baseline_ratio(track, out)
+    # The baseline drives the car the presets drove (a preset may name its own, as racing_deepracer does).
+    vehicles = {str(r.final["vehicle"]) for r in results if r.final.get("vehicle")}
+    baseline = baseline_ratio(track, out, vehicles.pop() if len(vehicles) == 1 else None)
     meta["load_after"] = _load()
     print(write_results(results, out, baseline, meta))
     print(f"racekit bench learning: results in {out}")

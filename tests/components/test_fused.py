@@ -12,11 +12,16 @@ from racekit.envs import RaceCore
 from racekit.envs.core import StepResult
 
 SHORT = ["termination.timeout.base_s=4.0", "termination.timeout.per_lap_s=0.0"]  # timeouts within the run
+THESIS_BASE = "experiment=thesis_formulation"  # the groups the specs below override (the default before racing)
 SPECS = {
     # The thesis's observation, reward and terminations on a 4.3 km circuit; laps of 0.5 % end in success.
     "thesis": ["track=spielberg", "experiment=thesis", *SHORT, "curriculum.stages=[{fraction: 0.005, steps: 9}]"],
-    # The default spec (thesis components plus `stalled`), raw SI observations, extra reward terms of every kind.
+    # racekit train's default (experiment=racing_batched: the road ahead, the racing reward, starts on the limit's
+    # plan at its speeds), short laps.
+    "default": [*SHORT, "curriculum.stages=[{fraction: 0.03, steps: 9}]"],
+    # The thesis formulation (thesis components plus `stalled`), raw SI observations, extra reward terms of every kind.
     "default_raw": [
+        THESIS_BASE,
         *SHORT,
         "curriculum.stages=[{fraction: 0.03, steps: 9}]",
         "+observation.speed.normalize=false",
@@ -29,9 +34,10 @@ SPECS = {
         "+reward.time={type: constant, value: -0.1, weight: 3.0}",
     ],
     # Walls: damage ends episodes; the progress reward.
-    "walls": ["termination=walls", "backend.barriers.enabled=true", "reward=progress", *SHORT],
+    "walls": [THESIS_BASE, "termination=walls", "backend.barriers.enabled=true", "reward=progress", *SHORT],
     # The racing formulation: the road ahead (raw SI here), lap-finish and kinetic-energy terms, short laps.
     "racing": [
+        THESIS_BASE,
         "observation=track_ahead",
         "reward=racing",
         "termination=racing",
@@ -94,14 +100,15 @@ def test_compiled_step_across_the_cores_equals_generic_step() -> None:
 
 def test_components_without_a_compiled_form_take_the_generic_path() -> None:
     # LiDAR noise comes from the env's numpy generator: the generic path, still reproducible from the seed.
-    noisy = load_spec(["observation.lidar.noise_std_m=0.2"])
+    noisy = load_spec([THESIS_BASE, "observation.lidar.noise_std_m=0.2"])
     cores = [RaceCore(noisy, n=2, seed=3) for _ in range(2)]
     assert all(core.fused is None for core in cores)
     np.testing.assert_array_equal(cores[0].reset(), cores[1].reset())
     # A plugin's reward term (racekit-smooth) has no compiled form either.
-    smooth = load_spec(["reward=smooth_speed2"])
+    smooth = load_spec([THESIS_BASE, "reward=smooth_speed2"])
     assert RaceCore(smooth, n=1, seed=0).fused is None
-    assert RaceCore(load_spec([]), n=1, seed=0).fused is not None
+    assert RaceCore(load_spec([THESIS_BASE]), n=1, seed=0).fused is not None
+    assert RaceCore(load_spec([]), n=1, seed=0).fused is not None  # the default (the racing formulation)
 
 
 def test_each_family_of_row_names_numbers_its_packed_tuple() -> None:

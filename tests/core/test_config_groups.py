@@ -70,7 +70,10 @@ def test_the_thesis_options_exist() -> None:
 
 @pytest.mark.parametrize(("group", "name"), ALL_OPTIONS, ids=[f"{g}={n}" for g, n in ALL_OPTIONS])
 def test_option_composes_validates_and_builds(group: str, name: str) -> None:
-    overrides = [f"{group}={name}", *REQUIRED_EXTRA.get((group, name), [])]
+    # On the thesis formulation: the default's starts on the limit's plan would solve every track's limit (minutes
+    # for a circuit) at its first reset. The default itself is one of the experiment options.
+    base = [] if group == "experiment" else ["experiment=thesis_formulation"]
+    overrides = [*base, f"{group}={name}", *REQUIRED_EXTRA.get((group, name), [])]
     cfg = compose(overrides)
     container = to_container(cfg)  # raises on any ??? left or broken interpolation
     assert "hydra" not in container
@@ -119,9 +122,10 @@ def test_budget_scales_the_curriculum_in_proportion() -> None:
 
 
 def test_gymnasium_make_uses_the_same_groups() -> None:
-    env = gymnasium.make("racekit/Race-v0", overrides=["track=spielberg", "observation.lidar.rays=61"])
+    overrides = ["experiment=thesis_formulation", "track=spielberg", "observation.lidar.rays=61"]
+    env = gymnasium.make("racekit/Race-v0", overrides=overrides)
     obs, _ = env.reset(seed=3)
-    direct = RaceEnv(load_spec(["track=spielberg", "observation.lidar.rays=61"]))
+    direct = RaceEnv(load_spec(overrides))
     assert obs.shape == direct.observation_space.shape
     assert env.unwrapped.track.name.lower().startswith("spielberg")
 

@@ -11,6 +11,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("torch", "stable_baselines3", "optuna", "matplotlib", "casadi", "tensorboard")
 
@@ -23,19 +25,28 @@ def _loaded(code: str) -> dict[str, object]:
     return json.loads(done.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
 
 
-def test_gymnasium_make_and_step_import_neither_torch_nor_sb3() -> None:
+@pytest.mark.parametrize(
+    ("overrides", "allowed"),
+    [
+        # The default starts on the limit's plan: its first reset solves (or reads) the limit, which is CasADi's.
+        (["track=oval"], {"casadi"}),
+        (["experiment=thesis_formulation", "track=oval"], set()),
+    ],
+    ids=["default", "thesis_formulation"],
+)
+def test_gymnasium_make_and_step_import_neither_torch_nor_sb3(overrides: list[str], allowed: set[str]) -> None:
     heavy = repr(HEAVY)
     found = _loaded(
         "import json, sys, gymnasium, racekit\n"
         f"after_import = sorted(m for m in {heavy} if m in sys.modules)\n"
-        "env = gymnasium.make('racekit/Race-v0', overrides=['track=oval'])\n"
+        f"env = gymnasium.make('racekit/Race-v0', overrides={overrides!r})\n"
         "obs, _ = env.reset(seed=0)\n"
         "_, reward, *_ = env.step(env.action_space.sample())\n"
         "print(json.dumps({'after_import': after_import, 'obs': len(obs), 'reward': float(reward),\n"
         f"                  'after_make': sorted(m for m in {heavy} if m in sys.modules)}}))"
     )
     assert found["after_import"] == []
-    assert found["after_make"] == []
+    assert set(found["after_make"]) <= allowed  # type: ignore[arg-type]
     # The env is real: it built an observation and paid a finite reward.
     assert isinstance(found["obs"], int) and found["obs"] > 10
     assert abs(float(found["reward"])) < 1e6  # type: ignore[arg-type]

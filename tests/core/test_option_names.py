@@ -2,8 +2,8 @@
 
 The building blocks the thesis introduced have plain names (``observation=lidar_state``, ``action=steer_rate``,
 ``reward=speed2_steer_crash``, ``termination=no_stall``); the old names are option files whose defaults list points at
-the generic one. The default ``racekit train`` and ``experiment=thesis`` must compose exactly what they composed
-under the old names.
+the generic one. The thesis formulation (``racekit train``'s default until the racing preset) and
+``experiment=thesis`` must compose exactly what they composed under the old names.
 """
 
 from __future__ import annotations
@@ -36,21 +36,26 @@ def test_alias_composes_to_its_generic_option(old: str, generic: str) -> None:
     assert _composed([old]) == _composed([generic])
 
 
-@pytest.mark.parametrize("preset", [[], ["experiment=thesis"]], ids=["default", "experiment=thesis"])
+@pytest.mark.parametrize(
+    "preset",
+    [["experiment=thesis_formulation"], ["experiment=thesis"]],
+    ids=["experiment=thesis_formulation", "experiment=thesis"],
+)
 def test_default_and_thesis_compose_as_under_the_old_names(preset: list[str]) -> None:
     assert _composed(preset) == _composed([*preset, *OLD_DEFAULTS])
 
 
 def test_the_speed_alpha_is_the_steering_terms_too() -> None:
     """One value, one name: ``reward.speed.alpha`` sets the steering term's |r_speed| scale as well."""
-    default = _composed([])["reward"]
+    base = ["experiment=thesis_formulation"]
+    default = _composed(base)["reward"]
     assert default["speed"]["alpha"] == default["steer"]["alpha"] == 0.05
-    moved = _composed(["reward.speed.alpha=0.2"])["reward"]
+    moved = _composed([*base, "reward.speed.alpha=0.2"])["reward"]
     assert moved["speed"]["alpha"] == moved["steer"]["alpha"] == 0.2
     thesis = _composed(["experiment=thesis", "reward.speed.alpha=0.1"])["reward"]
     assert thesis["steer"]["alpha"] == 0.1
     # An explicit steering override still wins for that term alone.
-    apart = _composed(["reward.steer.alpha=0.3"])["reward"]
+    apart = _composed([*base, "reward.steer.alpha=0.3"])["reward"]
     assert (apart["speed"]["alpha"], apart["steer"]["alpha"]) == (0.05, 0.3)
 
 

@@ -49,6 +49,7 @@ def test_folder_plugin_adds_an_option_and_a_term(tmp_path: Path) -> None:
     run = tmp_path / "run"
     result = run_racekit(
         "train",
+        "experiment=thesis_formulation",  # SAC and the -200 penalties the expected return counts
         "reward=alive",
         "budget.steps=100",
         "algo.learning_starts=50",

@@ -13,6 +13,7 @@ from racekit.core.config import load_spec
 from racekit.envs import RaceCore
 
 HILLY = [
+    "experiment=thesis_formulation",  # its elevation_angle observation
     "track=generated",
     "track.elevation_amplitude=15.0",
     "track.seed=3",

@@ -14,6 +14,7 @@ from racekit.envs import RaceCore
 def test_round_robin_starts_advance_by_a_fixed_share_of_the_lap() -> None:
     spec = load_spec(
         [
+            "experiment=thesis_formulation",  # centre-line starts (the default's start on the limit's plan)
             "curriculum.random_start.lateral_m=0",
             "curriculum.random_start.heading_deg=0",
             "curriculum.random_start.speed_mps=0",

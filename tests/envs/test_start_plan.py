@@ -61,7 +61,8 @@ def test_standing_share_starts_like_an_evaluation_lap() -> None:
 
 def test_without_a_plan_starts_fall_back_to_the_centre_line_with_a_warning() -> None:
     core = RaceCore(load_spec(PLAN), n=4, seed=0)
-    with pytest.warns(UserWarning, match="no plan was handed"):
+    core.set_start_plan(None)  # as the runner does where the backend has no plan
+    with pytest.warns(UserWarning, match="no plan of the limit"):
         core.reset()
     assert core.snap is not None
     np.testing.assert_allclose(core.snap.d, 0.0, atol=1e-6)  # lateral_m=0: on the centre line
@@ -71,8 +72,8 @@ def test_without_a_plan_starts_fall_back_to_the_centre_line_with_a_warning() -> 
 
 
 def test_the_runner_hands_the_env_the_limits_line() -> None:
-    """The lap-time wing's provider (through racekit.run.plan_hook): the T_ref line of the oval, at its speeds."""
-    from racekit.run.plan_hook import start_plan_for
+    """The lap-time wing's provider (through racekit.envs.start_plan): the T_ref line of the oval, at its speeds."""
+    from racekit.envs.start_plan import start_plan_for
 
     spec = load_spec(PLAN)
     core = RaceCore(spec, n=1, seed=0)
@@ -82,3 +83,20 @@ def test_the_runner_hands_the_env_the_limits_line() -> None:
     assert 20.0 < plan.speed.min() < 30.0 < 35.0 < plan.speed.max()
     on_road = core.track.contains(np.stack([plan.x, plan.y], axis=1))
     assert on_road.all()
+
+
+def test_an_env_made_by_gymnasium_asks_for_the_limits_plan_itself() -> None:
+    """No plan handed over: the first reset asks the lap-time wing, as racekit train's runner does."""
+    import gymnasium
+
+    import racekit  # noqa: F401  # registers racekit/Race-v0
+
+    env = gymnasium.make("racekit/Race-v0", overrides=PLAN)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no fallback warning: the plan was found
+        env.reset(seed=3)
+    core = env.unwrapped.core  # type: ignore[attr-defined]
+    assert core.start_plan is not None and len(core.start_plan) > 100
+    assert core.snap.speed[0] > 0.5 * core.start_plan.speed.min()  # a flying start on the plan, not from rest
+    gaps = np.hypot(core.start_plan.x - core.backend.state.x[0], core.start_plan.y - core.backend.state.y[0])
+    assert gaps.min() < 1e-9

@@ -9,10 +9,10 @@ import pytest
 
 from racekit.core.config import load_spec
 from racekit.envs import RaceCore
+from racekit.envs.start_plan import start_plan_for
 from racekit.laptime.drivers.replay import replay_plan, standing_driver
 from racekit.laptime.limit import solve_limit
 from racekit.run.evaluation import lap_env, run_episodes
-from racekit.run.plan_hook import start_plan_for
 
 RESIDUAL = ["experiment=racing", "action=residual"]
 

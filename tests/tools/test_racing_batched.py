@@ -20,6 +20,17 @@ def test_the_preset_is_the_racing_formulation_on_128_ppo_cars() -> None:
     assert len(load_spec(["experiment=racing_batched", "curriculum=stages8"]).curriculum.stages) == 8
 
 
+def test_the_deepracer_preset_rescales_the_racing_formulation_to_the_small_car() -> None:
+    spec, batched = load_spec(["experiment=racing_deepracer"]), load_spec(["experiment=racing_batched"])
+    assert spec.vehicle.name == "deepracer" and spec.track.params.route == "reinvent_base"  # type: ignore[union-attr]
+    assert spec.algo == batched.algo and spec.n_envs == batched.n_envs and spec.termination == batched.termination
+    assert spec.env.action_hz == 15.0  # DeepRacer's own control rate, where the oval's car acts at 5 Hz
+    ahead, ahead_oval = spec.observation["track_ahead"].params, batched.observation["track_ahead"].params
+    assert (ahead.min_m, ahead.horizon_s) == (2.0, 1.5) and (ahead_oval.min_m, ahead_oval.horizon_s) == (20.0, 3.0)
+    # A lap's progress keeps about the oval's size: 17.7 m x 4 per metre against 777 m x 0.1.
+    assert spec.reward["progress"].params.per_metre == 40 * batched.reward["progress"].params.per_metre
+
+
 def test_a_short_run_trains_128_cars_and_ends_with_its_lap_and_figures(tmp_path: Path) -> None:
     run = tmp_path / "run"
     result = run_racekit(
