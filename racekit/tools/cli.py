@@ -70,6 +70,8 @@ examples:
 """
 
 _task_started = False
+# The command line main() was given: `racekit tune tune.workers=N` starts its worker processes with it again.
+_command_line: list[str] = []
 
 
 def _fail(exc: RacekitError) -> None:
@@ -451,7 +453,8 @@ def tune_command(args: list[str]) -> int:
     show, rest = _compose_flags("tune", args)
     if show:  # the config every trial shares (the tune.* arguments are the study's, not the config's)
         return _show("tune", show, [[a for a in rest if not a.startswith("tune.")]])
-    return tune_main(rest)
+    # tune.workers processes run the whole command line again (its trust= and --config-dir included).
+    return tune_main(rest, command_line=list(_command_line))
 
 
 def _split_options(args: list[str], keys: tuple[str, ...]) -> tuple[dict[str, str], list[str]]:
@@ -587,6 +590,7 @@ def main(argv: list[str] | None = None) -> int:
         print(USAGE)
         return 0
     command, rest = args[0], args[1:]
+    _command_line[:] = args
     commands = {
         "train": train_command, "evaluate": evaluate_command, "report": report_command, "tune": tune_command,
         "optimal": optimal_command, "list": list_command, "bench": bench_command,

@@ -20,18 +20,27 @@ the run is trained by then).
 The study lives in ``TUNE_DIR/study.db`` (SQLite). Running the same command again continues it: ``tune.n_trials``
 is the number of finished trials the study should have, so a rerun runs only what is missing; a trial that was
 running in a process that is gone (Ctrl-C, ``kill -9``, a crash) is marked failed and its parameters are tried again.
+
+``tune.workers=N`` runs N trials at a time: this process and N-1 worker processes (the same command line, started
+with ``multiprocessing``'s spawn) share the study through its storage. Each takes its next trial under a file lock
+(``TUNE_DIR/.claim.lock``) only while the finished and running trials are fewer than ``tune.n_trials``, so the study
+ends with exactly that many, and TPE's constant liar keeps them from sampling the same point.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
 import json
 import math
+import multiprocessing
 import os
 import re
 import socket
 import sys
 import traceback
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -121,6 +130,7 @@ class TuneOptions:
         seed: the sampler's seed (offset by the number of trials already in the study, so a rerun draws anew).
         pruner: ``median`` (Optuna's MedianPruner) or ``none``.
         startup_trials: trials the median pruner lets finish before it prunes.
+        workers: trials run at a time, each in its own process (this one and ``workers - 1`` started for it).
         space: the searched keys.
         overrides: the ``racekit train`` overrides every trial shares.
     """
@@ -131,6 +141,7 @@ class TuneOptions:
     seed: int = 0
     pruner: str = "median"
     startup_trials: int = 2
+    workers: int = 1
     space: list[Dimension] = field(default_factory=list)
     overrides: list[str] = field(default_factory=list)
 
@@ -167,12 +178,12 @@ def parse_args(args: list[str]) -> TuneOptions:
             options.dir = Path(value).expanduser()
         elif key == "tune.study":
             options.study = value
-        elif key in ("tune.n_trials", "tune.seed", "tune.startup_trials"):
+        elif key in ("tune.n_trials", "tune.seed", "tune.startup_trials", "tune.workers"):
             try:
                 number = int(value)
             except ValueError:
                 raise ConfigError(f"{key}={value}: expected a whole number") from None
-            if number < (1 if key == "tune.n_trials" else 0):
+            if number < (1 if key in ("tune.n_trials", "tune.workers") else 0):
                 raise ConfigError(f"{key}={value}: out of range")
             setattr(options, key[len("tune.") :], number)
         elif key == "tune.pruner":
@@ -182,7 +193,7 @@ def parse_args(args: list[str]) -> TuneOptions:
         else:
             raise ConfigError(
                 f"{key}: unknown tune option (tune.dir, tune.study, tune.n_trials, tune.seed, tune.pruner, "
-                "tune.startup_trials, tune.space, tune.space.KEY)"
+                "tune.startup_trials, tune.workers, tune.space, tune.space.KEY)"
             )
     if not space:
         raise ConfigError("racekit tune: give a search space: tune.space.KEY=DISTRIBUTION or tune.space=FILE.yaml")
@@ -301,23 +312,44 @@ def make_objective(options: TuneOptions) -> Any:
     return objective
 
 
-def open_study(options: TuneOptions) -> tuple[Any, Any]:
-    """Create or load the study in ``TUNE_DIR/study.db``; a different search space in the same folder is an error."""
+def _storage(tune_dir: Path) -> Any:
+    """The study's SQLite storage; a writer waits up to a minute for another process's lock (``tune.workers``)."""
+    import optuna
+
+    url = f"sqlite:///{(tune_dir / 'study.db').resolve()}"
+    return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
+
+
+def open_study(options: TuneOptions, worker: int = 0, n_before: int | None = None) -> tuple[Any, Any]:
+    """Create or load the study in ``TUNE_DIR/study.db``; a different search space in the same folder is an error.
+
+    Args:
+        options: the study's options.
+        worker: which of the ``tune.workers`` processes opens it (each samples from its own seed).
+        n_before: the trials the study had when the command started (the coordinator counts them once, so every
+            worker's seed derives from the same number); None counts them here.
+    """
     import optuna
 
     tune_dir = options.tune_dir
     tune_dir.mkdir(parents=True, exist_ok=True)
-    storage = optuna.storages.RDBStorage(f"sqlite:///{(tune_dir / 'study.db').resolve()}")
+    storage = _storage(tune_dir)
     existing = {s.study_name for s in optuna.get_all_study_summaries(storage)}
     pruner: optuna.pruners.BasePruner = (
         optuna.pruners.MedianPruner(n_startup_trials=options.startup_trials, n_warmup_steps=0)
         if options.pruner == "median"
         else optuna.pruners.NopPruner()
     )
-    n_before = 0
-    if options.study in existing:
-        n_before = len(optuna.load_study(study_name=options.study, storage=storage).trials)
-    sampler = optuna.samplers.TPESampler(seed=options.seed + n_before)
+    if n_before is None:
+        n_before = 0
+        if options.study in existing:
+            n_before = len(optuna.load_study(study_name=options.study, storage=storage).trials)
+    # Worker k > 0 draws from a seed far from those later reruns start at (seed + trials so far), so no two of its
+    # startup draws repeat another process's. The constant liar counts the running trials of the other workers as
+    # bad results, so TPE does not sample beside them (one worker: nothing else runs, nothing changes).
+    sampler = optuna.samplers.TPESampler(
+        seed=options.seed + n_before + 100_003 * worker, constant_liar=options.workers > 1
+    )
     study = optuna.create_study(
         study_name=options.study, storage=storage, direction="minimize", sampler=sampler, pruner=pruner,
         load_if_exists=True,
@@ -376,14 +408,118 @@ def write_results(study: Any, tune_dir: Path) -> str:
     return "\n".join(lines)
 
 
-def main(args: list[str]) -> int:
-    """``racekit tune``: run the trials the study still lacks, then write ``trials.csv`` and ``best.json``."""
+@dataclass
+class WorkerSlot:
+    """What a ``tune.workers`` process is told: its index, the study's trial count at the start, and the trials this
+    command may still start (shared by all its processes: a trial that fails is not retried in the same run)."""
+
+    index: int
+    n_before: int
+    budget: Any  # a multiprocessing Value("i"), or _Budget in the one-process case
+
+
+@dataclass
+class _Budget:
+    value: int
+
+
+# Set in a worker process before it runs the command line again: tune.main then runs trials only.
+_WORKER: WorkerSlot | None = None
+
+
+@contextlib.contextmanager
+def _claim_lock(tune_dir: Path) -> Iterator[None]:
+    """One process at a time counts the study's trials and asks for a new one (every racekit tune on the folder)."""
+    with open(tune_dir / ".claim.lock", "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _claim(study: Any, options: TuneOptions, budget: Any) -> Any:
+    """The next trial to run, or None once the study has ``tune.n_trials`` finished and running ones (or this
+    command has started all it may)."""
+    from optuna.trial import TrialState
+
+    with _claim_lock(options.tune_dir):
+        if budget.value <= 0:
+            return None
+        states = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING)
+        if len(study.get_trials(deepcopy=False, states=states)) >= options.n_trials:
+            return None
+        budget.value -= 1
+        return study.ask()  # RUNNING in the storage before the lock is released: the next count sees it
+
+
+def run_trials(study: Any, options: TuneOptions, budget: Any) -> None:
+    """Run trials until :func:`_claim` gives none: what Optuna's ``optimize`` does per trial, through ask and tell
+    (a pruned trial keeps its last stage's value, a NaN value or an exception fails the trial; exceptions go on up).
+    """
+    import optuna
+    from optuna.trial import TrialState
+
+    objective = make_objective(options)
+    while (trial := _claim(study, options, budget)) is not None:
+        try:
+            value = objective(trial)
+        except optuna.TrialPruned:
+            study.tell(trial, state=TrialState.PRUNED)
+            continue
+        except BaseException:
+            study.tell(trial, state=TrialState.FAIL)
+            raise
+        if math.isnan(value):
+            study.tell(trial, state=TrialState.FAIL)
+        else:
+            study.tell(trial, value)
+
+
+def _worker_entry(command_line: list[str], slot: WorkerSlot) -> None:
+    """A ``tune.workers`` process: the user's command line again (its trust, config folders and plugins as in the
+    first process), running trials only."""
+    global _WORKER
+    _WORKER = slot
+    from racekit.tools.cli import main as cli_main  # the same layer; imported here, cli imports this module lazily
+
+    sys.exit(cli_main(command_line))
+
+
+def _start_workers(workers: int, command_line: list[str], n_before: int, budget: Any) -> list[Any]:
+    """Start worker processes 1 .. ``workers - 1`` (this process is worker 0)."""
+    context = multiprocessing.get_context("spawn")  # not fork: torch's and numba's thread pools do not survive one
+    started = []
+    for index in range(1, workers):
+        process = context.Process(
+            target=_worker_entry, args=(command_line, WorkerSlot(index, n_before, budget)), name=f"tune-worker-{index}"
+        )
+        process.start()
+        started.append(process)
+    return started
+
+
+def main(args: list[str], command_line: list[str] | None = None) -> int:
+    """``racekit tune``: run the trials the study still lacks, then write ``trials.csv`` and ``best.json``.
+
+    Args:
+        args: the ``tune.*`` arguments and the shared overrides.
+        command_line: the whole ``racekit`` command line (``["tune", ...]``), which the ``tune.workers`` processes
+            run again; None runs every trial in this process.
+    """
     # Imported on call, as in make_objective; without Optuna: exit 2 naming the extra.
     optuna = require("optuna", "tune", "racekit tune")
 
     options = parse_args(args)
     load_spec(options.overrides)  # the shared overrides must compose before any trial starts
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if _WORKER is not None:
+        study, _ = open_study(options, worker=_WORKER.index, n_before=_WORKER.n_before)
+        try:
+            run_trials(study, options, _WORKER.budget)
+        except KeyboardInterrupt:
+            return 130
+        return 0
     study, storage = open_study(options)
     tune_dir = options.tune_dir
     released = _release_orphans(study, storage, tune_dir)
@@ -391,14 +527,35 @@ def main(args: list[str]) -> int:
         print(f"racekit tune: {released} trial(s) left running by a stopped process marked failed, queued again")
     done = finished(study)
     remaining = options.n_trials - done
-    print(f"racekit tune: study '{options.study}' in {tune_dir}: {done} trial(s) done, {max(remaining, 0)} to run")
+    workers = min(options.workers, max(remaining, 1)) if command_line is not None else 1
+    print(
+        f"racekit tune: study '{options.study}' in {tune_dir}: {done} trial(s) done, {max(remaining, 0)} to run"
+        + (f", {workers} at a time" if workers > 1 else "")
+    )
+    started: list[Any] = []
+    code = 0
     try:
         if remaining > 0:
-            study.optimize(make_objective(options), n_trials=remaining, catch=())
+            if workers > 1:
+                assert command_line is not None
+                budget = multiprocessing.get_context("spawn").Value("i", remaining)
+                started = _start_workers(workers, command_line, len(study.trials), budget)
+            else:
+                budget = _Budget(remaining)
+            run_trials(study, options, budget)
     except KeyboardInterrupt:
+        code = 130
+    finally:
+        for process in started:
+            process.join()
+            if process.exitcode and not code:
+                code = 130 if process.exitcode == 130 else 2 if process.exitcode == 2 else 1
+    if code == 130:
         print(f"\nracekit tune: interrupted; run the same command again to continue the study in {tune_dir}")
         write_results(study, tune_dir)
         return 130
     print(write_results(study, tune_dir))
     print(f"study: {tune_dir / 'study.db'}  trials: {tune_dir / 'trials.csv'}  compare: racekit report {tune_dir}")
-    return 0
+    if code:
+        print(f"racekit tune: a worker process ended with exit {code}; its error is printed above", file=sys.stderr)
+    return code

@@ -124,3 +124,31 @@ def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
     assert [t.state.name for t in trials] == ["FAIL", "COMPLETE"]
     assert trials[1].params == killed[0].params  # the interrupted trial's parameters were tried again
     assert json.loads((tune_dir / "trial_0" / "error.json").read_text())["type"] == "interrupted"
+
+
+def test_workers_share_one_study_and_a_rerun_continues_it(tmp_path: Path) -> None:
+    tune_dir = tmp_path / "tune"
+    args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.pruner=none", "tune.workers=2", *QUICK]
+    first = run_racekit(*args, "tune.n_trials=2", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert "0 trial(s) done, 2 to run, 2 at a time" in first.stdout
+    trials = _study(tune_dir).trials
+    # Exactly tune.n_trials: both processes asked for a third trial under the claim lock and got none.
+    assert [t.state for t in trials] == [optuna.trial.TrialState.COMPLETE] * 2
+    owners = {json.loads((tune_dir / f"trial_{t.number}" / "owner.json").read_text())["pid"] for t in trials}
+    assert len(owners) == 2  # two processes, one trial each
+    a, b = trials
+    assert a.datetime_start < b.datetime_complete and b.datetime_start < a.datetime_complete  # side by side
+    assert a.params != b.params  # each process samples from its own seed
+
+    second = run_racekit(*args, "tune.n_trials=3", cwd=tmp_path)  # the same study, one more trial
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert "2 trial(s) done, 1 to run" in second.stdout
+    again = _study(tune_dir).trials
+    assert [t.state for t in again] == [optuna.trial.TrialState.COMPLETE] * 3
+    assert [(t.params, t.value) for t in again[:2]] == [(t.params, t.value) for t in trials]  # kept, not rerun
+    for t in again:
+        summary = json.loads((tune_dir / f"trial_{t.number}" / "eval" / "summary.json").read_text())
+        lap = summary["lap_time_s"]
+        assert t.value == pytest.approx(objective_value(summary["completion"], lap and lap["best"]))
+    assert (tune_dir / "trials.csv").read_text().count("\n") == 4
