@@ -18,8 +18,10 @@ LAUNCHERS: dict[str, tuple[tuple[str, ...], str]] = {
     "joblib": (("hydra_plugins.hydra_joblib_launcher", "joblib"), "launchers"),
     "submitit_local": (("hydra_plugins.hydra_submitit_launcher", "submitit"), "launchers"),
     "submitit_slurm": (("hydra_plugins.hydra_submitit_launcher", "submitit"), "launchers"),
-    "ray": (("hydra_plugins.hydra_ray_launcher", "ray"), "ray"),
-    "ray_aws": (("hydra_plugins.hydra_ray_launcher", "ray"), "ray"),
+    # racekit's own Ray launcher (hydra_plugins/racekit_ray_launcher, shipped with racekit): it needs Ray only.
+    "racekit_ray": (("hydra_plugins.racekit_ray_launcher", "ray"), "ray"),
+    "ray": (("hydra_plugins.hydra_ray_launcher", "ray"), "hydra-ray"),
+    "ray_aws": (("hydra_plugins.hydra_ray_launcher", "ray"), "hydra-ray"),
 }
 
 

@@ -66,6 +66,12 @@ CASES = {
         ("ray", "hydra_plugins.hydra_ray_launcher"),
         ["train", "seed=1,2", "hydra/launcher=ray", "--multirun"],
         "hydra/launcher=ray needs 'hydra-ray-launcher'",
+        "hydra-ray",
+    ),
+    "racekit_ray": (
+        ("ray",),
+        ["train", "-m", "seed=1,2", "hydra/launcher=racekit_ray"],
+        "hydra/launcher=racekit_ray needs 'ray'",
         "ray",
     ),
     "optuna": (
@@ -117,8 +123,10 @@ def test_the_shim_blocks_only_what_it_names(tmp_path: Path) -> None:
 def test_every_launcher_racekit_names_points_at_an_extra_that_installs_it() -> None:
     extras = _extras()
     for launcher, (modules, extra) in LAUNCHERS.items():
-        plugin = modules[0].split(".")[1].replace("_", "-")
-        assert any(dep.startswith(plugin) for dep in extras[extra]), (launcher, extra)
+        plugin = modules[0].split(".")[1]
+        # racekit's own launcher plugins ship with racekit: the extra installs the library they drive.
+        package = modules[1] if (REPO / "hydra_plugins" / plugin).is_dir() else plugin.replace("_", "-")
+        assert any(dep.startswith(package) for dep in extras[extra]), (launcher, extra)
 
 
 def test_an_install_without_the_search_path_plugin_still_finds_project_options(tmp_path: Path) -> None:

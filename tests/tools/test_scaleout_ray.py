@@ -1,0 +1,97 @@
+"""A ``racekit train -m`` sweep on a real Ray cluster: a head started here with ``ray start --head``, the members
+submitted by Hydra's Ray launcher (``hydra/launcher=ray_cluster``, racekit's ``ray`` extra) as Ray tasks."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.conftest import TINY, run_racekit
+
+pytest.importorskip("ray", reason="Ray is not installed (pip install -e '.[ray]'; `make setup` installs it)")
+pytest.importorskip("hydra_plugins.hydra_ray_launcher", reason="hydra-ray-launcher is not installed (extra 'ray')")
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+@pytest.fixture
+def ray_head() -> Iterator[tuple[str, dict[str, str]]]:
+    """A one-node Ray cluster, its address and the environment a driver needs to join it (its auth token).
+
+    The head runs ``--block`` in its own session, so every process it starts is stopped through its process group
+    (``ray stop`` would stop every Ray on the machine). Ray's workers inherit this environment: the worktree's
+    PYTHONPATH and the test session's limit cache.
+    """
+    # Ray's unix sockets live under the temp dir, and their paths must stay under 108 characters: not tmp_path.
+    temp = Path(tempfile.mkdtemp(prefix="rk-ray-"))
+    port = _free_port()
+    # Ray 2.61 turns token authentication on by default; the head and every driver share this token.
+    env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32), "OMP_NUM_THREADS": "1", "RAY_DEDUP_LOGS": "0"}
+    log = temp / "head.log"
+    command = [
+        str(Path(sys.executable).with_name("ray")), "start", "--head", "--block", f"--port={port}",
+        "--node-ip-address=127.0.0.1", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
+        "--object-store-memory=100000000", f"--temp-dir={temp}", f"--ray-client-server-port={_free_port()}",
+        f"--dashboard-agent-listen-port={_free_port()}",
+    ]  # fmt: skip
+    with open(log, "w") as handle:
+        head = subprocess.Popen(command, env=env, stdout=handle, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.time() + 180
+        while "Ray runtime started" not in log.read_text():
+            assert head.poll() is None and time.time() < deadline, f"ray start failed:\n{log.read_text()[-3000:]}"
+            time.sleep(0.5)
+        yield f"127.0.0.1:{port}", {"RAY_AUTH_TOKEN": env["RAY_AUTH_TOKEN"]}
+    finally:
+        os.killpg(head.pid, signal.SIGTERM)  # --block stops the processes it started
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            head.wait(timeout=20)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(head.pid, signal.SIGKILL)  # what is left of the group (Ray's workers, a slow raylet)
+        head.wait(timeout=10)
+        shutil.rmtree(temp, ignore_errors=True)
+
+
+@pytest.mark.slow
+def test_sweep_runs_as_ray_tasks_on_a_running_cluster(ray_head: tuple[str, dict[str, str]], tmp_path: Path) -> None:
+    address, env = ray_head
+    sweep = tmp_path / "sweep"
+    result = run_racekit(
+        "train", "-m", "seed=1,2", *TINY, "hydra/launcher=ray_cluster", f"hydra.launcher.ray.init.address={address}",
+        f"hydra.sweep.dir={sweep}", cwd=tmp_path, env=env,
+    )  # fmt: skip
+    out = result.stdout + result.stderr
+    assert result.returncode == 0, out[-3000:]
+    assert f"Connecting to existing Ray cluster at address: {address}" in out
+    # Each member ran in a Ray worker process of the cluster (Ray prefixes a task's output with its function and
+    # pid), not in the racekit process: two different workers, as the cluster has two CPUs.
+    pids = {line.split("pid=")[1].split(")")[0] for line in out.splitlines() if "(_run_job pid=" in line}
+    assert len(pids) == 2, out[-3000:]
+    for member, seed in (("0", 1), ("1", 2)):
+        run = sweep / member
+        assert f"seed={seed}" in yaml.safe_load((run / ".hydra" / "overrides.yaml").read_text())
+        summary = json.loads((run / "eval" / "summary.json").read_text())
+        assert summary["train"]["steps"] == 300 and summary["train"]["stages"] == 2
+        assert 0.0 <= summary["completion"] <= 1.0 and summary["track"] == "oval"
+        assert (run / "models" / "final.zip").exists() and not (run / "error.json").exists()
+    report = run_racekit("report", str(sweep), cwd=tmp_path)
+    assert report.returncode == 0, report.stderr[-3000:]
+    assert "seed=1" in report.stdout and "seed=2" in report.stdout
