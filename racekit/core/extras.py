@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import shutil
 from types import ModuleType
 
 from racekit.core.errors import ConfigError
@@ -77,8 +78,19 @@ def check(modules: tuple[str, ...], extra: str, what: str) -> None:
             raise _missing(module, extra, what)
 
 
+#: Hydra launcher option -> the commands it runs on this machine (submitit's SLURM executor calls them)
+LAUNCHER_COMMANDS: dict[str, tuple[str, ...]] = {"submitit_slurm": ("sbatch", "srun")}
+
+
 def check_launcher(option: str) -> None:
-    """``hydra/launcher=OPTION``: the launcher's plugin and library must be installed (a known launcher only)."""
+    """``hydra/launcher=OPTION``: the launcher's plugin and library must be installed (a known launcher only), and
+    the commands it runs must be on ``PATH`` (submitit's SLURM executor otherwise ends in a traceback)."""
     if option in LAUNCHERS:
         modules, extra = LAUNCHERS[option]
         check(modules, extra, f"hydra/launcher={option}")
+    missing = [c for c in LAUNCHER_COMMANDS.get(option, ()) if shutil.which(c) is None]
+    if missing:
+        raise ConfigError(
+            f"hydra/launcher={option}: {' and '.join(missing)} not found on PATH: run the sweep on a SLURM login "
+            "node (or a machine with SLURM's client commands and a reachable controller)"
+        )

@@ -1,9 +1,10 @@
 """A ``racekit train -m`` sweep on a real Ray cluster: a head started here with ``ray start --head``, the members
-submitted by Hydra's Ray launcher (``hydra/launcher=ray_cluster``, racekit's ``ray`` extra) as Ray tasks."""
+submitted as Ray tasks by racekit's Ray launcher (``hydra/launcher=racekit_ray``, racekit's ``ray`` extra)."""
 
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import json
 import os
 import secrets
@@ -22,8 +23,10 @@ import yaml
 
 from tests.conftest import TINY, run_racekit
 
-pytest.importorskip("ray", reason="Ray is not installed (pip install -e '.[ray]'; `make setup` installs it)")
-pytest.importorskip("hydra_plugins.hydra_ray_launcher", reason="hydra-ray-launcher is not installed (extra 'ray')")
+# Found, not imported: importing Ray costs seconds of the suite's collection.
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("ray") is None, reason="Ray is not installed (pip install -e '.[ray]'; in `make setup`)"
+)
 
 
 def _free_port() -> int:
@@ -75,7 +78,7 @@ def test_sweep_runs_as_ray_tasks_on_a_running_cluster(ray_head: tuple[str, dict[
     address, env = ray_head
     sweep = tmp_path / "sweep"
     result = run_racekit(
-        "train", "-m", "seed=1,2", *TINY, "hydra/launcher=ray_cluster", f"hydra.launcher.ray.init.address={address}",
+        "train", "-m", "seed=1,2", *TINY, "hydra/launcher=racekit_ray", f"hydra.launcher.address={address}",
         f"hydra.sweep.dir={sweep}", cwd=tmp_path, env=env,
     )  # fmt: skip
     out = result.stdout + result.stderr
@@ -88,6 +91,8 @@ def test_sweep_runs_as_ray_tasks_on_a_running_cluster(ray_head: tuple[str, dict[
     for member, seed in (("0", 1), ("1", 2)):
         run = sweep / member
         assert f"seed={seed}" in yaml.safe_load((run / ".hydra" / "overrides.yaml").read_text())
+        # The member's Hydra job id is its Ray task's, on the head's node.
+        assert yaml.safe_load((run / ".hydra" / "hydra.yaml").read_text())["hydra"]["job"]["id"].startswith("ray:")
         summary = json.loads((run / "eval" / "summary.json").read_text())
         assert summary["train"]["steps"] == 300 and summary["train"]["stages"] == 2
         assert 0.0 <= summary["completion"] <= 1.0 and summary["track"] == "oval"
