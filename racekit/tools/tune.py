@@ -533,6 +533,7 @@ def main(args: list[str], command_line: list[str] | None = None) -> int:
         + (f", {workers} at a time" if workers > 1 else "")
     )
     started: list[Any] = []
+    failed: list[int] = []
     code = 0
     try:
         if remaining > 0:
@@ -548,14 +549,18 @@ def main(args: list[str], command_line: list[str] | None = None) -> int:
     finally:
         for process in started:
             process.join()
-            if process.exitcode and not code:
-                code = 130 if process.exitcode == 130 else 2 if process.exitcode == 2 else 1
+            if process.exitcode:
+                failed.append(process.exitcode)
+        if failed and not code:
+            # A worker's exit 2 (bad input) or 130 (Ctrl-C) is the command's; a crash or a signal is exit 1.
+            code = failed[0] if failed[0] in (2, 130) else 1
     if code == 130:
         print(f"\nracekit tune: interrupted; run the same command again to continue the study in {tune_dir}")
         write_results(study, tune_dir)
         return 130
     print(write_results(study, tune_dir))
     print(f"study: {tune_dir / 'study.db'}  trials: {tune_dir / 'trials.csv'}  compare: racekit report {tune_dir}")
-    if code:
-        print(f"racekit tune: a worker process ended with exit {code}; its error is printed above", file=sys.stderr)
+    if failed:
+        print(f"racekit tune: worker process exit codes {failed} (a negative one is the signal that ended it); "
+              "run the same command again to continue the study", file=sys.stderr)  # fmt: skip
     return code

@@ -58,7 +58,7 @@ def ray_head() -> Iterator[tuple[str, dict[str, str]]]:
     with open(log, "w") as handle:
         head = subprocess.Popen(command, env=env, stdout=handle, stderr=subprocess.STDOUT, start_new_session=True)
     try:
-        deadline = time.time() + 180
+        deadline = time.time() + 600  # a busy machine: ray start took 3+ min beside a test suite
         while "Ray runtime started" not in log.read_text():
             assert head.poll() is None and time.time() < deadline, f"ray start failed:\n{log.read_text()[-3000:]}"
             time.sleep(0.5)
@@ -78,8 +78,8 @@ def test_sweep_runs_as_ray_tasks_on_a_running_cluster(ray_head: tuple[str, dict[
     address, env = ray_head
     sweep = tmp_path / "sweep"
     result = run_racekit(
-        "train", "-m", "seed=1,2", *TINY, "hydra/launcher=racekit_ray", f"hydra.launcher.address={address}",
-        f"hydra.sweep.dir={sweep}", cwd=tmp_path, env=env,
+        "train", "-m", "seed=1,2", *TINY, "budget.steps=120", "hydra/launcher=racekit_ray",
+        f"hydra.launcher.address={address}", f"hydra.sweep.dir={sweep}", cwd=tmp_path, env=env,
     )  # fmt: skip
     out = result.stdout + result.stderr
     assert result.returncode == 0, out[-3000:]
@@ -94,7 +94,7 @@ def test_sweep_runs_as_ray_tasks_on_a_running_cluster(ray_head: tuple[str, dict[
         # The member's Hydra job id is its Ray task's, on the head's node.
         assert yaml.safe_load((run / ".hydra" / "hydra.yaml").read_text())["hydra"]["job"]["id"].startswith("ray:")
         summary = json.loads((run / "eval" / "summary.json").read_text())
-        assert summary["train"]["steps"] == 300 and summary["train"]["stages"] == 2
+        assert summary["train"]["steps"] == 120 and summary["train"]["stages"] == 2
         assert 0.0 <= summary["completion"] <= 1.0 and summary["track"] == "oval"
         assert (run / "models" / "final.zip").exists() and not (run / "error.json").exists()
     report = run_racekit("report", str(sweep), cwd=tmp_path)

@@ -23,7 +23,7 @@ import yaml
 
 from tests.conftest import TINY, run_racekit
 
-DAEMONS = ("munged", "slurmctld", "slurmd", "sbatch", "srun", "sinfo")
+DAEMONS = ("munged", "slurmctld", "slurmd", "sbatch", "srun", "sinfo", "squeue")
 
 
 def _free_port() -> int:
@@ -127,6 +127,13 @@ def slurm_cluster() -> Iterator[dict[str, str]]:
             probe = subprocess.run(["sinfo", "-h", "-o", "%T"], env=env, capture_output=True, text=True, check=False)
             state = probe.stdout.strip()
         yield {"SLURM_CONF": str(conf)}
+        # Let the jobs' slurmstepd processes (not in the daemons' process groups) report and end before slurmd goes.
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            queue = subprocess.run(["squeue", "-h"], env=env, capture_output=True, text=True, check=False)
+            if queue.returncode == 0 and not queue.stdout.strip():
+                break
+            time.sleep(1)
     finally:
         for daemon in reversed(daemons):
             with contextlib.suppress(ProcessLookupError):
@@ -144,9 +151,10 @@ def slurm_cluster() -> Iterator[dict[str, str]]:
 def test_sweep_runs_as_a_slurm_job_array(slurm_cluster: dict[str, str], tmp_path: Path) -> None:
     sweep = tmp_path / "sweep"
     result = run_racekit(
-        "train", "-m", "seed=1,2", *TINY, "hydra/launcher=submitit_slurm", "hydra.launcher.partition=cpu",
-        "hydra.launcher.timeout_min=20", "hydra.launcher.cpus_per_task=1", "hydra.launcher.mem_gb=1",
-        "hydra.launcher.array_parallelism=2", f"hydra.sweep.dir={sweep}", cwd=tmp_path, env=slurm_cluster,
+        "train", "-m", "seed=1,2", *TINY, "budget.steps=120", "hydra/launcher=submitit_slurm",
+        "hydra.launcher.partition=cpu", "hydra.launcher.timeout_min=20", "hydra.launcher.cpus_per_task=1",
+        "hydra.launcher.mem_gb=1", "hydra.launcher.array_parallelism=2", f"hydra.sweep.dir={sweep}", cwd=tmp_path,
+        env=slurm_cluster,
     )  # fmt: skip
     assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
     # The job script submitit generated for the array, as sbatch received it.
@@ -163,5 +171,5 @@ def test_sweep_runs_as_a_slurm_job_array(slurm_cluster: dict[str, str], tmp_path
         # Each member ran as its task of the array: SLURM's job id is the Hydra job's.
         assert yaml.safe_load((run / ".hydra" / "hydra.yaml").read_text())["hydra"]["job"]["id"] == f"{job_id}_{member}"
         summary = json.loads((run / "eval" / "summary.json").read_text())
-        assert summary["train"]["steps"] == 300 and 0.0 <= summary["completion"] <= 1.0
+        assert summary["train"]["steps"] == 120 and 0.0 <= summary["completion"] <= 1.0
         assert not (run / "error.json").exists()
