@@ -416,6 +416,7 @@ class WorkerSlot:
     index: int
     n_before: int
     budget: Any  # a multiprocessing Value("i"), or _Budget in the one-process case
+    parent: int = 0  # the first process's pid: a worker whose first process is gone (kill -9) starts no more trials
 
 
 @dataclass
@@ -444,7 +445,7 @@ def _claim(study: Any, options: TuneOptions, budget: Any) -> Any:
     from optuna.trial import TrialState
 
     with _claim_lock(options.tune_dir):
-        if budget.value <= 0:
+        if budget.value <= 0 or (_WORKER is not None and _WORKER.parent and os.getppid() != _WORKER.parent):
             return None
         states = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING)
         if len(study.get_trials(deepcopy=False, states=states)) >= options.n_trials:
@@ -491,9 +492,8 @@ def _start_workers(workers: int, command_line: list[str], n_before: int, budget:
     context = multiprocessing.get_context("spawn")  # not fork: torch's and numba's thread pools do not survive one
     started = []
     for index in range(1, workers):
-        process = context.Process(
-            target=_worker_entry, args=(command_line, WorkerSlot(index, n_before, budget)), name=f"tune-worker-{index}"
-        )
+        slot = WorkerSlot(index, n_before, budget, os.getpid())
+        process = context.Process(target=_worker_entry, args=(command_line, slot), name=f"tune-worker-{index}")
         process.start()
         started.append(process)
     return started

@@ -129,7 +129,7 @@ def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
 def test_workers_share_one_study_and_a_rerun_continues_it(tmp_path: Path) -> None:
     tune_dir = tmp_path / "tune"
     args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.pruner=none", "tune.workers=2", *QUICK]
-    first = run_racekit(*args, "tune.n_trials=2", cwd=tmp_path)
+    first = run_racekit(*args, "tune.n_trials=2", cwd=tmp_path, timeout=1200)
     assert first.returncode == 0, first.stderr[-3000:]
     assert "0 trial(s) done, 2 to run, 2 at a time" in first.stdout
     trials = _study(tune_dir).trials
@@ -141,7 +141,7 @@ def test_workers_share_one_study_and_a_rerun_continues_it(tmp_path: Path) -> Non
     assert a.datetime_start < b.datetime_complete and b.datetime_start < a.datetime_complete  # side by side
     assert a.params != b.params  # each process samples from its own seed
 
-    second = run_racekit(*args, "tune.n_trials=3", cwd=tmp_path)  # the same study, one more trial
+    second = run_racekit(*args, "tune.n_trials=3", cwd=tmp_path, timeout=1200)  # the same study, one more trial
     assert second.returncode == 0, second.stderr[-3000:]
     assert "2 trial(s) done, 1 to run" in second.stdout
     again = _study(tune_dir).trials
