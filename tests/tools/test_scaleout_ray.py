@@ -79,7 +79,7 @@ def test_sweep_runs_as_ray_tasks_on_a_running_cluster(ray_head: tuple[str, dict[
     sweep = tmp_path / "sweep"
     result = run_racekit(
         "train", "-m", "seed=1,2", *TINY, "budget.steps=120", "hydra/launcher=racekit_ray",
-        f"hydra.launcher.address={address}", f"hydra.sweep.dir={sweep}", cwd=tmp_path, env=env,
+        f"hydra.launcher.address={address}", f"hydra.sweep.dir={sweep}", cwd=tmp_path, env=env, timeout=1500,
     )  # fmt: skip
     out = result.stdout + result.stderr
     assert result.returncode == 0, out[-3000:]

@@ -154,7 +154,7 @@ def test_sweep_runs_as_a_slurm_job_array(slurm_cluster: dict[str, str], tmp_path
         "train", "-m", "seed=1,2", *TINY, "budget.steps=120", "hydra/launcher=submitit_slurm",
         "hydra.launcher.partition=cpu", "hydra.launcher.timeout_min=20", "hydra.launcher.cpus_per_task=1",
         "hydra.launcher.mem_gb=1", "hydra.launcher.array_parallelism=2", f"hydra.sweep.dir={sweep}", cwd=tmp_path,
-        env=slurm_cluster,
+        env=slurm_cluster, timeout=1500,
     )  # fmt: skip
     assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
     # The job script submitit generated for the array, as sbatch received it.
