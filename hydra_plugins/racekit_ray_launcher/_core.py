@@ -12,7 +12,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.core.singleton import Singleton
 from hydra.core.utils import JobReturn, configure_log, filter_overrides, run_job, setup_globals
 from hydra.types import HydraContext, TaskFunction
-from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf import DictConfig, open_dict
 
 from .ray_launcher import RacekitRayLauncher
 
@@ -49,9 +49,7 @@ def launch(
     sweep_dir = Path(str(launcher.config.hydra.sweep.dir))
     sweep_dir.mkdir(parents=True, exist_ok=True)
     if not ray.is_initialized():
-        init = OmegaConf.to_container(OmegaConf.create(launcher.init), resolve=True)
-        assert isinstance(init, dict)
-        ray.init(address=launcher.address, **init)
+        ray.init(address=launcher.address)
     log.info(f"racekit_ray: launching {len(job_overrides)} jobs on Ray {ray.get_runtime_context().gcs_address}")
     remote = ray.remote(num_cpus=launcher.num_cpus, num_gpus=launcher.num_gpus, max_retries=launcher.max_retries)(
         _run_job

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 from hydra.core.utils import JobReturn
 from hydra.plugins.launcher import Launcher
@@ -21,17 +20,16 @@ class RacekitRayLauncher(Launcher):
         num_gpus: GPUs per member.
         max_retries: how often Ray reruns a member whose worker process died (0: a dead member fails; a rerun would
             start in the same run directory).
-        init: more ``ray.init`` keyword arguments (``namespace``, ``runtime_env``, ...).
+
+    No other ``ray.init`` or task options: a ``runtime_env`` (environment variables, pip packages, code folders)
+    named in a config would run code a shared config chose (docs/trust.md).
     """
 
-    def __init__(
-        self, address: str | None, num_cpus: float, num_gpus: float, max_retries: int, init: DictConfig | None
-    ) -> None:
+    def __init__(self, address: str | None, num_cpus: float, num_gpus: float, max_retries: int) -> None:
         self.address = address
         self.num_cpus = num_cpus
         self.num_gpus = num_gpus
         self.max_retries = max_retries
-        self.init: dict[str, Any] = dict(init or {})
         self.config: DictConfig | None = None
         self.hydra_context: HydraContext | None = None
         self.task_function: TaskFunction | None = None

@@ -8,5 +8,3 @@ num_cpus: 1
 num_gpus: 0
 # Reruns of a member whose worker died (0: it fails; a rerun would start over in the same run directory).
 max_retries: 0
-# More ray.init keyword arguments (namespace, runtime_env, ...).
-init: {}
