@@ -35,6 +35,35 @@ def _free_port() -> int:
         return int(sock.getsockname()[1])
 
 
+def _stop(head: subprocess.Popen[bytes]) -> None:
+    """Stop a head and every process of its group (Ray's daemons and workers), by the group's id."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(head.pid, signal.SIGTERM)  # --block stops the processes it started
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        head.wait(timeout=20)
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(head.pid, signal.SIGKILL)  # what is left of the group (Ray's workers, a slow raylet)
+    head.wait(timeout=10)
+
+
+def _start_head(temp: Path, env: dict[str, str]) -> tuple[subprocess.Popen[bytes], int, str]:
+    """``ray start --head --block`` in its own session; the process, its port, and its log (once started or not)."""
+    port = _free_port()
+    log = temp / f"head-{port}.log"
+    command = [
+        str(Path(sys.executable).with_name("ray")), "start", "--head", "--block", f"--port={port}",
+        "--node-ip-address=127.0.0.1", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
+        "--object-store-memory=100000000", f"--temp-dir={temp}", f"--ray-client-server-port={_free_port()}",
+        f"--dashboard-agent-listen-port={_free_port()}",
+    ]  # fmt: skip
+    with open(log, "w") as handle:
+        head = subprocess.Popen(command, env=env, stdout=handle, stderr=subprocess.STDOUT, start_new_session=True)
+    deadline = time.time() + 600  # a busy machine: ray start took 3+ min beside a test suite
+    while "Ray runtime started" not in log.read_text() and head.poll() is None and time.time() < deadline:
+        time.sleep(0.5)
+    return head, port, log.read_text()
+
+
 @pytest.fixture
 def ray_head() -> Iterator[tuple[str, dict[str, str]]]:
     """A one-node Ray cluster, its address and the environment a driver needs to join it (its auth token).
@@ -45,31 +74,22 @@ def ray_head() -> Iterator[tuple[str, dict[str, str]]]:
     """
     # Ray's unix sockets live under the temp dir, and their paths must stay under 108 characters: not tmp_path.
     temp = Path(tempfile.mkdtemp(prefix="rk-ray-"))
-    port = _free_port()
     # Ray 2.61 turns token authentication on by default; the head and every driver share this token.
     env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32), "OMP_NUM_THREADS": "1", "RAY_DEDUP_LOGS": "0"}
-    log = temp / "head.log"
-    command = [
-        str(Path(sys.executable).with_name("ray")), "start", "--head", "--block", f"--port={port}",
-        "--node-ip-address=127.0.0.1", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
-        "--object-store-memory=100000000", f"--temp-dir={temp}", f"--ray-client-server-port={_free_port()}",
-        f"--dashboard-agent-listen-port={_free_port()}",
-    ]  # fmt: skip
-    with open(log, "w") as handle:
-        head = subprocess.Popen(command, env=env, stdout=handle, stderr=subprocess.STDOUT, start_new_session=True)
+    heads = []
     try:
-        deadline = time.time() + 600  # a busy machine: ray start took 3+ min beside a test suite
-        while "Ray runtime started" not in log.read_text():
-            assert head.poll() is None and time.time() < deadline, f"ray start failed:\n{log.read_text()[-3000:]}"
-            time.sleep(0.5)
+        # A second try: on a loaded machine Ray's own 60 s deadlines can fail a start ("Failed to get node info").
+        for _ in range(2):
+            head, port, text = _start_head(temp, env)
+            heads.append(head)
+            if "Ray runtime started" in text:
+                break
+            _stop(head)
+        assert "Ray runtime started" in text, f"ray start failed twice:\n{text[-3000:]}"
         yield f"127.0.0.1:{port}", {"RAY_AUTH_TOKEN": env["RAY_AUTH_TOKEN"]}
     finally:
-        os.killpg(head.pid, signal.SIGTERM)  # --block stops the processes it started
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            head.wait(timeout=20)
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(head.pid, signal.SIGKILL)  # what is left of the group (Ray's workers, a slow raylet)
-        head.wait(timeout=10)
+        for head in heads:
+            _stop(head)
         shutil.rmtree(temp, ignore_errors=True)
 
 
