@@ -44,6 +44,11 @@ def test_bad_tune_arguments_name_the_key() -> None:
         parse_args([*SPACE, "tune.bogus=1"])
     with pytest.raises(ConfigError, match="give a search space"):
         parse_args(["budget.steps=10"])
+    with pytest.raises(ConfigError, match=r"tune\.workers=0: out of range"):
+        parse_args([*SPACE, "tune.workers=0"])
+    with pytest.raises(ConfigError, match=r"tune\.workers=two: expected a whole number"):
+        parse_args([*SPACE, "tune.workers=two"])
+    assert parse_args([*SPACE, "tune.workers=3"]).workers == 3
 
 
 def test_study_continues_when_the_command_runs_again(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
