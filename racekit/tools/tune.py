@@ -535,6 +535,7 @@ def main(args: list[str], command_line: list[str] | None = None) -> int:
     started: list[Any] = []
     failed: list[int] = []
     code = 0
+    budget: Any  # a shared multiprocessing Value for the worker processes, a plain counter for this one alone
     try:
         if remaining > 0:
             if workers > 1:

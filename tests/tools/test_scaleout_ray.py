@@ -7,6 +7,7 @@ import contextlib
 import importlib.util
 import json
 import os
+import re
 import secrets
 import shutil
 import signal
@@ -103,7 +104,8 @@ def test_sweep_runs_as_ray_tasks_on_a_running_cluster(ray_head: tuple[str, dict[
     )  # fmt: skip
     out = result.stdout + result.stderr
     assert result.returncode == 0, out[-3000:]
-    assert f"Connecting to existing Ray cluster at address: {address}" in out
+    # Ray names the head by this node's address, whichever of its addresses the driver was given.
+    assert re.search(rf"Connecting to existing Ray cluster at address: [\d.]+:{address.rsplit(':', 1)[1]}\b", out)
     # Each member ran in a Ray worker process of the cluster (Ray prefixes a task's output with its function and
     # pid), not in the racekit process: two different workers, as the cluster has two CPUs.
     pids = {line.split("pid=")[1].split(")")[0] for line in out.splitlines() if "(_run_job pid=" in line}

@@ -131,6 +131,7 @@ def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
     assert json.loads((tune_dir / "trial_0" / "error.json").read_text())["type"] == "interrupted"
 
 
+@pytest.mark.slow
 def test_workers_share_one_study_and_a_rerun_continues_it(tmp_path: Path) -> None:
     tune_dir = tmp_path / "tune"
     args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.pruner=none", "tune.workers=2", *QUICK]
