@@ -41,7 +41,7 @@ def _stop(head: subprocess.Popen[bytes]) -> None:
     with contextlib.suppress(ProcessLookupError):
         os.killpg(head.pid, signal.SIGTERM)  # --block stops the processes it started
     with contextlib.suppress(subprocess.TimeoutExpired):
-        head.wait(timeout=20)
+        head.wait(timeout=10)
     with contextlib.suppress(ProcessLookupError):
         os.killpg(head.pid, signal.SIGKILL)  # what is left of the group (Ray's workers, a slow raylet)
     head.wait(timeout=10)
