@@ -34,6 +34,7 @@ from racekit.core.registry import NoParams, Params, Registry
 from racekit.core.spec import ExperimentSpec, validate_config
 from racekit.core.trust import check_code
 from racekit.envs.core import build_track
+from racekit.objects import ObjectWorld
 from racekit.run.rundir import RunDir
 from racekit.run.summary import EvalSummary, read_summary
 from racekit.tracks import TRACKS, Track
@@ -69,6 +70,7 @@ __all__ = [
     "EvalSummary",
     "ExperimentSpec",
     "NoParams",
+    "ObjectWorld",
     "ObservationComponent",
     "Params",
     "PluginError",

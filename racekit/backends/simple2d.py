@@ -28,6 +28,7 @@ from pydantic import Field
 
 from racekit.backends.base import CarState, Controls
 from racekit.core.registry import Params
+from racekit.objects.collide import OBJ_COLUMNS, first_contact
 from racekit.tracks import Track
 from racekit.vehicles.params import GRAVITY, VehicleParams
 from racekit.vehicles.powertrain import (
@@ -115,10 +116,15 @@ def _advance_car(
     wall_seg: np.ndarray,
     damage: np.ndarray,
     restitution: float,
+    objs: np.ndarray,
+    car_half: np.ndarray,
+    contact: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Integrate car ``i`` over ``n_sub`` steps of ``dt``. ``st`` rows follow ``STATE_ROWS``; ``cmd`` rows are
     throttle, brake, steering angle. ``walls`` (7, N) rows [x0, y0, dir_x, dir_y, length, left, right] of the centre
-    segments with the wall distances at their start (no walls: zero columns); ``wall_seg`` is each car's segment."""
+    segments with the wall distances at their start (no walls: zero columns); ``wall_seg`` is each car's segment.
+    ``objs`` (N, M, 6) are each car's objects (:mod:`racekit.objects.collide`; none: M = 0): the first one the
+    footprint (half length and width ``car_half``) touches at any internal step goes to ``contact[i]`` (if -1)."""
     m, iz, lf, lr, h = k[0], k[1], k[2], k[3], k[4]
     mu, tb, tc, te, rw = k[5], k[6], k[7], k[8], k[9]
     final, eff, max_torque, max_power = k[10], k[11], k[12], k[13]
@@ -232,6 +238,8 @@ def _advance_car(
             if r_wall != r:
                 r = r_wall
                 cos_t, sin_t = math.cos(r * dt), math.sin(r * dt)
+        if objs.shape[1] > 0 and contact[i] < 0:
+            contact[i] = first_contact(i, x, y, yaw, car_half[0], car_half[1], objs)
     st[0, i], st[1, i], st[2, i] = x, y, (yaw + math.pi) % (2.0 * math.pi) - math.pi
     st[3, i], st[4, i], st[5, i] = u, v, r
     st[6, i], st[7, i], st[8, i] = delta, throttle, brake
@@ -306,11 +314,15 @@ def _advance_serial(
     wall_seg: np.ndarray,
     damage: np.ndarray,
     restitution: float,
+    objs: np.ndarray,
+    car_half: np.ndarray,
+    contact: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     for i in range(st.shape[1]):
         _advance_car(
-            i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt, walls, wall_seg, damage, restitution
-        )
+            i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt, walls, wall_seg, damage, restitution,
+            objs, car_half, contact,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True, parallel=True)
@@ -328,11 +340,15 @@ def _advance_parallel(
     wall_seg: np.ndarray,
     damage: np.ndarray,
     restitution: float,
+    objs: np.ndarray,
+    car_half: np.ndarray,
+    contact: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     for i in numba.prange(st.shape[1]):
         _advance_car(
-            i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt, walls, wall_seg, damage, restitution
-        )
+            i, st, gear, cmd, k, ratios, curve_rpm, curve_frac, n_sub, dt, walls, wall_seg, damage, restitution,
+            objs, car_half, contact,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -409,6 +425,22 @@ class Simple2DBackend:
             ]))  # fmt: skip
         else:
             self._walls = np.zeros((7, 0))
+        # Objects (set_objects): none by default, an empty loop in the kernel.
+        self._objects = np.zeros((n, 0, OBJ_COLUMNS))
+        self._car_half = np.array([0.5 * vehicle.length_m, 0.5 * vehicle.width_m])
+        self._contact = np.full(n, -1, dtype=np.int64)
+
+    def set_objects(self, packed: np.ndarray, contact: np.ndarray) -> None:
+        """Test every car's footprint against its objects at each internal step from now on.
+
+        Args:
+            packed: ``(N, M, 6)`` objects (:attr:`racekit.objects.ObjectWorld.packed`), read in place at every
+                :meth:`advance`.
+            contact: ``(N,)`` int64: each car's first object touched goes here where it holds -1 (the owner
+                clears it before each step).
+        """
+        self._objects = packed
+        self._contact = contact
 
     def place(self, index: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray) -> None:
         st = self.state
@@ -449,4 +481,5 @@ class Simple2DBackend:
         self._kernel(
             self._packed, self.state.gear, cmd, self._constants, self._ratios, self._curve_rpm, self._curve_frac,
             n_sub, duration / n_sub, self._walls, self._wall_seg, self.state.damage, self.params.barriers.restitution,
+            self._objects, self._car_half, self._contact,
         )  # fmt: skip

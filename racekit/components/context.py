@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from racekit.backends.base import CarState
+from racekit.objects import ObjectWorld
 from racekit.tracks import Track
 from racekit.tracks.angles import wrap_angle
 from racekit.vehicles.params import VehicleParams
@@ -31,12 +32,17 @@ class World:
             e.g. per-car quantities computed once per step for a reward term and two terminations. The env also
             records its current stage under ``"stage"`` (see :meth:`~racekit.envs.core.RaceCore.set_stage`), and
             the LiDAR components share the track's bucketed edges under ``"lidar_grid"``.
+        objects: the obstacles and bot cars of every car's world (the ``objects`` section), None without any.
+            Components read its arrays at step time: after the step in ``ctx.after``'s instant
+            (:attr:`~racekit.objects.ObjectWorld.packed`), before it in ``ctx.before``'s
+            (:attr:`~racekit.objects.ObjectWorld.before`).
     """
 
     track: Track
     vehicle: VehicleParams
     dt: float
     shared: dict[str, Any] = field(default_factory=dict, compare=False, hash=False, repr=False)
+    objects: ObjectWorld | None = field(default=None, compare=False, hash=False, repr=False)
 
 
 @dataclass
@@ -177,6 +183,9 @@ class StepContext:
         any_ended: some car failed or ran out of time this step (lets terms skip their masks on the common step); None:
             derive it from ``failed`` and ``truncated``.
         rng: the env's random generator (sensor noise); seeded by ``reset(seed=...)``.
+        cars: which of the batch's cars this context holds, in order (a reset observes the new episodes' cars
+            only); None: all of them. Components that keep per-car arrays of their own (the objects') index them
+            with it.
     """
 
     track: Track
@@ -203,3 +212,4 @@ class StepContext:
         return self.any_ended
 
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
+    cars: np.ndarray | None = None

@@ -17,7 +17,7 @@ from pydantic import Field, model_validator
 from racekit.components import fused as fz
 from racekit.components.context import StepContext, World
 from racekit.core.registry import Params, Registry
-from racekit.sensors.lidar import LidarGrid, cast_rays
+from racekit.sensors.lidar import LidarGrid, cast_objects, cast_rays
 from racekit.tracks import Track
 
 
@@ -206,7 +206,7 @@ class LidarParams(Scaled):
 
 @OBSERVATIONS.register("lidar", LidarParams)
 def lidar(params: LidarParams, world: World) -> ObservationComponent:
-    """Distances to the track edges along evenly spread rays, m."""
+    """Distances to the track edges, and to the objects where there are any, along evenly spread rays, m."""
     # One grid per env, whatever its number of LiDARs (the fused step casts against a single grid).
     grid = world.shared.get("lidar_grid")
     if grid is None:
@@ -220,9 +220,14 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
     width = float(np.mean(world.track.w_left + world.track.w_right))
     k = 1.0 / (params.scale_m or 4.0 * width) if params.normalize else 1.0
 
+    objects = world.objects
+
     def fn(ctx: StepContext) -> np.ndarray:
         a = ctx.after
         dist = cast_rays(grid, a.x, a.y, a.yaw, angles, params.range_m)
+        if objects is not None:  # each car sees its own world's objects as they stand after the step
+            rows = objects.packed if ctx.cars is None else objects.packed[ctx.cars]
+            cast_objects(a.x, a.y, a.yaw, angles, rows, params.range_m, dist)
         if params.noise_std_m > 0.0:
             dist = np.clip(dist + ctx.rng.normal(0.0, params.noise_std_m, dist.shape), 0.0, params.range_m)
         return dist * k

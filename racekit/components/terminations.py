@@ -66,6 +66,20 @@ def off_road(params: PenaltyParams, world: World) -> Termination:
     )
 
 
+@TERMINATIONS.register("collision", PenaltyParams)
+def collision(params: PenaltyParams, world: World) -> Termination:
+    """Failure: the car's footprint touched an obstacle or a bot car during the step (the ``objects`` section).
+    Never fires without objects. The env then steps the generic (uncompiled) path."""
+    objects = world.objects
+    if objects is None:
+        return Termination("failure", params.penalty, lambda ctx: np.zeros(ctx.steps.shape[0], dtype=bool))
+    return Termination(
+        "failure",
+        params.penalty,
+        lambda ctx: (objects.contact if ctx.cars is None else objects.contact[ctx.cars]) >= 0,
+    )
+
+
 class WrongWayParams(PenaltyParams):
     """Args:
     speed_mps: ends when the speed along the centre line is below this (thesis: -5 m/s)."""

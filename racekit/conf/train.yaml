@@ -12,6 +12,7 @@ defaults:
   - curriculum: quick
   - algo: sac
   - demo: none
+  - objects: none
   - _self_
   # after _self_: an experiment preset's values (name, env.action_hz, ...) override this file's defaults
   - experiment: null

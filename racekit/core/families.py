@@ -55,8 +55,15 @@ FAMILIES: tuple[Family, ...] = (
 )
 
 # Every config group ``racekit list`` shows, in the order a reader meets them: the families, then the groups of
-# plain settings (curriculum, demo) and of presets (experiment).
-GROUPS: tuple[str, ...] = (*(f.group for f in FAMILIES[:-1]), "curriculum", "demo", FAMILIES[-1].group, "experiment")
+# plain settings (curriculum, demo, objects) and of presets (experiment).
+GROUPS: tuple[str, ...] = (
+    *(f.group for f in FAMILIES[:-1]),
+    "curriculum",
+    "demo",
+    "objects",
+    FAMILIES[-1].group,
+    "experiment",
+)
 
 _BY_GROUP = {f.group: f for f in FAMILIES}
 

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from racekit.core import families, reference_results
 from racekit.core.errors import ConfigError
 from racekit.core.families import FAMILIES
+from racekit.core.objects_spec import ObjectsSettings
 from racekit.core.validation import format_validation_error
 
 # --------------------------------------------------------------------------------------------------------------
@@ -260,6 +261,7 @@ class ExperimentSpec(Section):
     log: LogSettings = LogSettings()
     threads: ThreadSettings = ThreadSettings()
     demo: DemoSettings = DemoSettings()
+    objects: ObjectsSettings = ObjectsSettings()
     backend: Component
     track: Component
     vehicle: Any
@@ -285,6 +287,7 @@ _STRUCTURAL = {
     "log",
     "threads",
     "demo",
+    "objects",
 }
 
 

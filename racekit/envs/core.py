@@ -26,6 +26,7 @@ from racekit.core.errors import ActionError
 from racekit.core.spec import ExperimentSpec, RandomStart
 from racekit.envs.baseline_hook import baseline_controller_for
 from racekit.envs.start_plan import StartPlan
+from racekit.objects import ObjectWorld
 from racekit.tracks import TRACKS, Track
 
 # The kind codes as plain ints: numpy compares an array with an IntEnum member about 3x slower than with an int.
@@ -115,10 +116,26 @@ class RaceCore:
         self.track = track if track is not None else build_track(spec)
         self.vehicle = spec.vehicle
         self.dt = 1.0 / spec.env.action_hz
-        self.world = World(self.track, self.vehicle, self.dt)
+        #: Every car's obstacles and bot cars (``spec.objects``), None without any: nothing then costs a thing.
+        self.objects: ObjectWorld | None = None
+        if spec.objects.enabled:
+            first_layout = np.random.default_rng(None if seed is None else [seed, 1])
+            self.objects = ObjectWorld(
+                spec.objects, self.track, n, self.vehicle.length_m, self.vehicle.width_m, first_layout
+            )
+        self.world = World(self.track, self.vehicle, self.dt, objects=self.objects)
         self.backend: Backend = BACKENDS.get(spec.backend.type).factory(
             spec.backend.params, self.track, self.vehicle, n
         )
+        # A backend that tests contact in its own integration loop (simple2d) reads the objects in place; for the
+        # others the env tests the pose after each step.
+        self._contact_in_backend = False
+        if self.objects is not None:
+            set_objects = getattr(self.backend, "set_objects", None)
+            if set_objects is not None:
+                set_objects(self.objects.packed, self.objects.contact)
+                self._contact_in_backend = True
+            self._check_collision_termination(spec)
         self.observers = [OBSERVATIONS.get(c.type).factory(c.params, self.world) for c in spec.observation.values()]
         self.action_map: ActionMap = ACTIONS.get(spec.action.type).factory(spec.action.params, self.world, n)
         self.action_map.bind(self.backend.state)
@@ -172,12 +189,27 @@ class RaceCore:
             arr.setflags(write=False)
         #: The compiled observation / reward / termination step, None where a component has no compiled form (a
         #: plugin's) or ``compiled=False``.
-        self.fused = FusedPlan.build(self.observers, self.rewards, self.terminations, n) if compiled else None
+        # With objects the generic path runs: the compiled step's LiDAR does not see them.
+        fusable = compiled and self.objects is None
+        self.fused = FusedPlan.build(self.observers, self.rewards, self.terminations, n) if fusable else None
         self._obs_dim = int(self._obs_low.shape[0])
         self._all = np.arange(n)
         if self.action_map.needs_baseline:
             # After everything else: the provider reads the built core (its spec, track and backend state).
             self.action_map.set_baseline(baseline_controller_for(self))
+
+    @staticmethod
+    def _check_collision_termination(spec: ExperimentSpec) -> None:
+        """Warn when objects are configured but no termination ends an episode on contact (cars then drive
+        through them)."""
+        types = {c.type for c in spec.termination.values()}
+        if not types & {"collision", "deepracer_crashed"}:
+            warnings.warn(
+                "objects are configured but no termination ends an episode on contact: add "
+                "+termination.collision.type=collision (DeepRacer presets: termination=deepracer), or the cars "
+                "drive through the objects",
+                stacklevel=3,
+            )
 
     # -- stage -------------------------------------------------------------------------------------------------
 
@@ -266,6 +298,7 @@ class RaceCore:
             elapsed=self.elapsed[idx],
             target_distance=self.target_distance[idx],
             rng=self.rng,
+            cars=idx,
         )
 
     @property
@@ -304,15 +337,32 @@ class RaceCore:
             # Shifted along the left normal (-sin, cos) of the heading.
             x, y = x - d0 * np.sin(heading), y + d0 * np.cos(heading)
             yaw = heading + np.radians(self.rng.uniform(-rs.heading_deg, rs.heading_deg, k))
+        if rs.enabled and self.objects is not None:
+            x, y, yaw = self._clear_start(idx, x, y, yaw)
         low, high = rs.speed_range
         speed = self.rng.uniform(low, high, k) if (rs.enabled and high > low) else np.full(k, low)
         self._finish_place(idx, x, y, yaw, speed, seg0)
+
+    def _clear_start(
+        self, idx: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """DeepRacer's training start beside an object: a car whose start has an object (where its world's objects
+        stand now, before they are laid out afresh, as DeepRacer resets the car first) less than
+        ``objects.start_clear_m`` along the centre line starts in the other lane, heading to its next point."""
+        assert self.objects is not None
+        x, y, yaw = x.copy(), y.copy(), yaw.copy()
+        moved = self.objects.start_lanes(idx, np.stack([x, y], axis=1), self.spec.objects.start_clear_m)
+        for r, outer in moved:
+            (x[r], y[r]), yaw[r] = outer[0], outer[1]
+        return x, y, yaw
 
     def _finish_place(
         self, idx: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray, seg0: np.ndarray
     ) -> None:
         """Put cars ``idx`` there and start their episodes."""
         track = self.track
+        if self.objects is not None:
+            self.objects.reset(idx, self.rng)
         self.backend.place(idx, x, y, yaw, speed)
         self.action_map.reset(idx)
         self.steps[idx] = 0
@@ -391,7 +441,13 @@ class RaceCore:
             raise non_finite_action(actions)
         before = self.snap
         controls, steer_rate = self.action_map.controls(actions)
+        objects = self.objects
+        if objects is not None:
+            objects.advance(self.dt)  # the bots move on; the backend tests contact against where they get to
         self.backend.advance(controls, self.dt)
+        if objects is not None and not self._contact_in_backend:
+            st = self.backend.state
+            objects.check(st.x, st.y, st.yaw)
         self.steps += 1
         self.elapsed += self.dt
         self.total_steps += self.n

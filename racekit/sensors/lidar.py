@@ -280,3 +280,83 @@ def _cast_parallel(
 ) -> None:  # pragma: no cover - compiled
     for i in numba.prange(xs.shape[0]):
         cast_car(i, seg, start, items, gx0, gy0, cell, nx, ny, xs, ys, yaws, cos_a, sin_a, max_range, out)
+
+
+def cast_objects(
+    x: np.ndarray,
+    y: np.ndarray,
+    yaw: np.ndarray,
+    angles: np.ndarray,
+    objects: np.ndarray,
+    max_range: float,
+    out: np.ndarray,
+) -> np.ndarray:
+    """Shorten the rays of :func:`cast_rays` to the nearest object rectangle each one meets, in place.
+
+    Args:
+        x, y, yaw: ``(N,)`` ray origins and headings (rad), as given to :func:`cast_rays`.
+        angles: ``(R,)`` ray angles relative to the heading, rad.
+        objects: ``(N, M, 6)`` each car's rectangles, rows ``[x, y, cos(yaw), sin(yaw), half_length,
+            half_width]`` (:attr:`racekit.objects.ObjectWorld.packed`); car i's rays see only row i's.
+        max_range: m.
+        out: ``(N, R)`` distances to the track edges, overwritten where an object is nearer.
+
+    Returns:
+        ``out``.
+    """
+    if objects.shape[1] == 0:
+        return out
+    _cast_objects(
+        np.ascontiguousarray(x, dtype=np.float64),
+        np.ascontiguousarray(y, dtype=np.float64),
+        np.ascontiguousarray(yaw, dtype=np.float64),
+        np.cos(angles),
+        np.sin(angles),
+        objects,
+        float(max_range),
+        out,
+    )
+    return out
+
+
+@numba.njit(cache=True)
+def _cast_objects(
+    xs: np.ndarray,
+    ys: np.ndarray,
+    yaws: np.ndarray,
+    cos_a: np.ndarray,
+    sin_a: np.ndarray,
+    objs: np.ndarray,
+    max_range: float,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    for i in range(xs.shape[0]):
+        cos_yaw = math.cos(yaws[i])
+        sin_yaw = math.sin(yaws[i])
+        for j in range(cos_a.shape[0]):
+            dx = cos_yaw * cos_a[j] - sin_yaw * sin_a[j]
+            dy = sin_yaw * cos_a[j] + cos_yaw * sin_a[j]
+            best = min(float(out[i, j]), max_range)
+            for k in range(objs.shape[1]):
+                o = objs[i, k]
+                # The ray in the rectangle's frame, then the slab test against its half extents.
+                rx, ry = xs[i] - o[0], ys[i] - o[1]
+                px, py = rx * o[2] + ry * o[3], -rx * o[3] + ry * o[2]
+                qx, qy = dx * o[2] + dy * o[3], -dx * o[3] + dy * o[2]
+                t_in, t_out = -1e300, 1e300
+                inside = True
+                for axis in range(2):
+                    p, q, h = (px, qx, o[4]) if axis == 0 else (py, qy, o[5])
+                    if q == 0.0:
+                        if abs(p) > h:
+                            inside = False
+                        continue
+                    t1, t2 = (-h - p) / q, (h - p) / q
+                    t_in = max(t_in, min(t1, t2))
+                    t_out = min(t_out, max(t1, t2))
+                if not inside or t_in > t_out or t_out < 0.0:
+                    continue
+                t = max(t_in, 0.0)
+                if t < best:
+                    best = t
+            out[i, j] = best

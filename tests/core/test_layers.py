@@ -1,6 +1,6 @@
 """The floor plan: racekit's packages form layers, and no import (top-level or inside a function) runs back up.
 
-Layers, bottom first: core < tracks, vehicles, sensors < backends < components < envs < run < laptime < tools
+Layers, bottom first: core < tracks, vehicles, sensors, objects < backends < components < envs < run < laptime < tools
 < api. A lower layer that needs a higher one names it by a ``"module:attribute"`` string (the family table, the
 references hook), never by an import.
 """
@@ -14,8 +14,8 @@ import racekit
 
 ROOT = Path(racekit.__file__).parent
 LAYERS = {
-    "conf": 0, "core": 0, "tracks": 1, "vehicles": 1, "sensors": 1, "backends": 2, "components": 3, "envs": 4, "run": 5,
-    "laptime": 6, "tools": 7, "api": 8, "_moved": 8,
+    "conf": 0, "core": 0, "tracks": 1, "vehicles": 1, "sensors": 1, "objects": 1, "backends": 2, "components": 3,
+    "envs": 4, "run": 5, "laptime": 6, "tools": 7, "api": 8, "_moved": 8,
 }  # fmt: skip
 
 
