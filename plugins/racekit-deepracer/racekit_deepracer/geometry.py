@@ -53,6 +53,9 @@ class DeepRacerGeometry:
         self.outer = shapely.LinearRing(np.asarray(outer))
         self.road = shapely.Polygon(self.outer, [self.inner])
         shapely.prepare(self.road)
+        # Between the centre line and the inner border: objects_left_of_center tests containment in it.
+        self.inner_poly = shapely.Polygon(self.centre, [self.inner])
+        shapely.prepare(self.inner_poly)
         self.length = float(self.centre.length)
         self.is_reversed = track.name.endswith("_reversed")
         # Arc positions of the waypoints (the closing one is 1.0), for closest_waypoints by bisection.

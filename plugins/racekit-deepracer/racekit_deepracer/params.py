@@ -15,7 +15,8 @@ spaces and sim-trace log. Each step it measures every car from the pose **before
 - ``steps``: counts the prepare step, so the first reward call sees 2.0;
 - ``speed`` / ``steering_angle``: the commanded values of the DeepRacer action spaces (for other action spaces:
   the car's speed and road-wheel angle);
-- the object keys keep their no-object defaults.
+- the object keys: their no-object defaults without objects; with them (the ``objects`` section), measured as
+  the simulator measures them, and ``is_crashed`` by its rule (:mod:`racekit_deepracer.objects`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import shapely
 
 from racekit.api import StepContext, World
 from racekit_deepracer.geometry import MODEL_POINT_AHEAD_M, DeepRacerGeometry
+from racekit_deepracer.objects import object_step
 
 SESSION_KEY = "deepracer"
 
@@ -107,6 +109,7 @@ class StepParams:
     sim_time: float
     action_label: list[str]
     geometry: DeepRacerGeometry
+    objects: list[dict[str, Any]] | None = None  # per car, the object keys (None: no objects, the defaults)
 
     def as_dict(self, i: int) -> dict[str, Any]:
         """Car ``i``'s params, fresh objects throughout (the function may change them, as with DeepRacer's deep
@@ -133,8 +136,12 @@ class StepParams:
             "is_reversed": g.is_reversed,
             "sim_time": self.sim_time,
         }
-        for key, value in OBJECT_DEFAULTS.items():
-            params[key] = list(value) if isinstance(value, list) else value
+        if self.objects is None:
+            for key, value in OBJECT_DEFAULTS.items():
+                params[key] = list(value) if isinstance(value, list) else value
+            return params
+        for key, value in self.objects[i].items():
+            params[key] = [list(v) if isinstance(v, list) else v for v in value] if isinstance(value, list) else value
         return params
 
 
@@ -231,6 +238,17 @@ class Session:
         self.last_x, self.last_y = px, py
         self.prev_progress = np.where(progress >= 100.0, 0.0, progress)
 
+        crashed = b.damage > 0.0
+        per_car_objects = None
+        objects = self.world.objects
+        if objects is not None:
+            cars = np.arange(n) if ctx.cars is None else np.asarray(ctx.cars)
+            found = object_step(g, objects, cars, b.x, b.y, b.yaw, progress, self.start, run)
+            per_car_objects = found.values
+            crashed = crashed | found.crashed
+            if found.hit_from_ahead.any():  # DeepRacer's bots stop for the penalty when hit from behind by the agent
+                objects.penalise(cars[found.hit_from_ahead])
+
         sim_time = self.clock
         self.clock += ctx.dt
         heading = np.degrees((b.yaw + math.pi) % (2.0 * math.pi) - math.pi)
@@ -240,6 +258,6 @@ class Session:
             progress=progress, track_width=np.asarray(track_width), distance_from_center=shapely.distance(points, c),
             is_left_of_center=np.asarray(is_left), closest_waypoints=g.closest_waypoints(nd),
             all_wheels_on_track=np.asarray(wheels_on.all(axis=1)), is_offtrack=np.asarray(~wheels_on.any(axis=1)),
-            is_crashed=b.damage > 0.0, projection_distance=nd * g.length, sim_time=sim_time, action_label=list(label),
-            geometry=g,
+            is_crashed=crashed, projection_distance=nd * g.length, sim_time=sim_time, action_label=list(label),
+            geometry=g, objects=per_car_objects,
         )  # fmt: skip

@@ -38,7 +38,16 @@ from racekit_deepracer.simtrace import SimTraceWriter, run_dir
 
 SAMPLES_DIR = Path(__file__).parent / "rewards"
 #: Shipped functions (file stems in ``rewards/``).
-SAMPLES = ("ex1", "ex2", "ex3", "ex4", "follow_centerline", "stay_inside_borders", "prevent_zigzag")
+SAMPLES = (
+    "ex1",
+    "ex2",
+    "ex3",
+    "ex4",
+    "follow_centerline",
+    "stay_inside_borders",
+    "prevent_zigzag",
+    "object_avoidance",
+)
 REWARD_LIMIT = 1e5
 
 
@@ -52,7 +61,7 @@ class DeepRacerRewardParams(TermParams):
     Args:
         file: path of a Python file defining ``reward_function(params)``.
         sample: instead of ``file``, one of the shipped functions: ex1..ex4 (the article's), follow_centerline,
-            stay_inside_borders, prevent_zigzag (AWS's examples).
+            stay_inside_borders, prevent_zigzag, object_avoidance (AWS's examples).
         when: DeepRacer uses the function's value on every step, the terminal one included (``always``).
         simtrace: under ``racekit train``, write DeepRacer's sim traces, logs and ``TrainingMetrics.json`` in
             ``RUN_DIR/deepracer/`` (:mod:`racekit_deepracer.simtrace`); the model's ``model_metadata.json`` and
@@ -61,9 +70,19 @@ class DeepRacerRewardParams(TermParams):
     """
 
     file: str | None = None
-    sample: Literal["ex1", "ex2", "ex3", "ex4", "follow_centerline", "stay_inside_borders", "prevent_zigzag"] | None = (
-        None
-    )
+    sample: (
+        Literal[
+            "ex1",
+            "ex2",
+            "ex3",
+            "ex4",
+            "follow_centerline",
+            "stay_inside_borders",
+            "prevent_zigzag",
+            "object_avoidance",
+        ]
+        | None
+    ) = None
     when: Literal["no_failure", "failure", "always"] = "always"
     simtrace: bool = True
     episodes_per_iteration: int = Field(20, ge=1)

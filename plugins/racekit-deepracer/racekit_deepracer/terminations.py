@@ -45,7 +45,8 @@ def off_track(params: RuleParams, world: World) -> Termination:
 
 @TERMINATIONS.register("deepracer_crashed", RuleParams)
 def crashed(params: RuleParams, world: World) -> Termination:
-    """Failure: the car hit something (racekit: it took barrier damage; there are no bot cars or obstacles)."""
+    """Failure: DeepRacer's crash: a corner of the car's rectangle inside an obstacle's, or a bot car's that the car
+    is behind (the ``objects`` section); or barrier damage (``backend.barriers``)."""
     session = Session.of(world)
     return Termination("failure", params.penalty, lambda ctx: session.params(ctx).is_crashed)
 

@@ -36,7 +36,9 @@ def test_a_users_file_is_the_step_reward_from_the_second_step_on(tmp_path: Path)
     assert prepare.reward[0] == 0.0  # the prepare step is not rewarded (the function is not called)
 
 
-@pytest.mark.parametrize("name", SAMPLES)
+# object_avoidance needs objects (an empty objects_distance fails, as in a DeepRacer time trial):
+# test_deepracer_objects.py trains it.
+@pytest.mark.parametrize("name", [s for s in SAMPLES if s != "object_avoidance"])
 def test_shipped_functions_load_and_score_a_centred_car(name: str) -> None:
     core = start_line_core(deepracer_spec(f"reward.sample={name}", "track=reinvent2018_2020"))
     result = core.step(np.array([[0.0, 1.0]]))  # on the centre line, straight, 1.0 m/s (ranges 0.5-1.0)

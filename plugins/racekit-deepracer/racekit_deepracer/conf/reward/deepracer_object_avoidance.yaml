@@ -1,0 +1,6 @@
+# AWS example 4: stay on one lane without crashing into obstacles or bot cars (racekit_deepracer/rewards/object_avoidance.py).
+type: deepracer
+sample: object_avoidance
+when: always
+simtrace: true              # sim-trace logs in RUN_DIR/deepracer/ (deepracer-utils layout)
+episodes_per_iteration: 20  # training episodes per sim-trace CSV
