@@ -12,10 +12,11 @@ import math
 import numpy as np
 import pytest
 
-from racekit.backends.simple2d import Simple2DBackend, Simple2DParams
 from racekit.backends.base import Controls
+from racekit.backends.simple2d import Simple2DBackend, Simple2DParams
 from racekit.core.config import load_spec
 from racekit.core.errors import ConfigError
+from racekit.core.spec import ExperimentSpec
 from racekit.envs import RaceCore
 from racekit.objects import BOX_HALF, ObjectWorld
 from racekit.sensors.lidar import LidarGrid, cast_objects, cast_rays
@@ -23,7 +24,7 @@ from racekit.sensors.lidar import LidarGrid, cast_objects, cast_rays
 DEEPRACER = ["track=reinvent2018", "vehicle=deepracer", "action=direct", "env.action_hz=15"]
 
 
-def _spec(*overrides: str):  # noqa: ANN202 - an ExperimentSpec
+def _spec(*overrides: str) -> ExperimentSpec:
     return load_spec([*DEEPRACER, *overrides])
 
 
@@ -125,7 +126,7 @@ def test_the_lidar_reads_the_distance_to_a_box() -> None:
     spec = _spec()
     track = RaceCore(spec, n=1).track
     grid = LidarGrid(track.edge_segments)
-    x, y, yaw = np.array([3.2, 3.2]), np.array([0.68, 0.68]), np.array([0.0, 0.3])
+    x, y, yaw = np.array([3.2, 3.2]), np.array([0.68, 0.68]), np.array([0.0, 0.6])
     angles = np.radians([-10.0, 0.0, 10.0])
     objs = np.zeros((2, 1, 6))
     objs[:, 0] = [4.5, 0.68, 1.0, 0.0, *BOX_HALF]
@@ -136,7 +137,8 @@ def test_the_lidar_reads_the_distance_to_a_box() -> None:
     assert dist[0, 1] == pytest.approx(1.05, abs=1e-6)
     assert dist[0, 0] == pytest.approx(1.05 / math.cos(math.radians(10.0)), abs=1e-6)
     assert dist[0, 2] == pytest.approx(1.05 / math.cos(math.radians(10.0)), abs=1e-6)
-    # Car 1 looks 0.3 rad to the left: its rays pass beside the box and read the track's edges as without it.
+    # Car 1 looks 0.6 rad to the left: its rays pass beside the box (its corners lie within 0.19 rad of straight
+    # ahead) and read the track's edges as without it.
     np.testing.assert_array_equal(dist[1], free[1])
     # Through the observation (DeepRacer's: 31 rays over 270 degrees, the middle one straight ahead): a box 10 %
     # of the lap ahead in the inner lane (0.19 m left, 0.2 m half width) covers the centre line, so the middle ray
@@ -149,13 +151,21 @@ def test_the_lidar_reads_the_distance_to_a_box() -> None:
     first = sum(o.size for o in core.observers[: names.index("lidar")])
     scale = float(lidar.high[0]) / 5.0
     box, car_x = core.objects.packed[0, 0], float(core.backend.state.x[0])
-    assert obs[0, first + 15] / scale == pytest.approx(box[0] - BOX_HALF[0] - car_x, abs=1e-5)
+    # The box stands along its lane (heading box_yaw), the car along the centre line: where the ray meets the
+    # line of the box's back face.
+    car_yaw, box_yaw = float(core.backend.state.yaw[0]), math.atan2(box[3], box[2])
+    normal = np.array([math.cos(box_yaw), math.sin(box_yaw)])
+    back = box[:2] - BOX_HALF[0] * normal
+    ray = np.array([math.cos(car_yaw), math.sin(car_yaw)])
+    origin = np.array([car_x, float(core.backend.state.y[0])])
+    assert obs[0, first + 15] / scale == pytest.approx((back - origin) @ normal / (ray @ normal), abs=2e-6)
 
 
 def test_a_bot_drives_its_lane_at_its_speed_and_changes_lane() -> None:
     spec = _spec(
         "objects=deepracer_bots", "objects.bots.count=1", "objects.bots.speed_mps=0.5",
         "objects.bots.lane_change=true", "objects.bots.lower_lane_change_s=2", "objects.bots.upper_lane_change_s=2",
+        "objects.bots.penalty_s=2",
     )  # fmt: skip
     track = RaceCore(_spec(), n=1).track
     world = ObjectWorld(spec.objects, track, 1, 0.3235, 0.1961, np.random.default_rng(0))

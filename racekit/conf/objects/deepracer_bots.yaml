@@ -1,7 +1,13 @@
 # DeepRacer's head-to-bot race as DeepRacer for Cloud's template-run.env sets it (DR_H2B_*): 3 bot cars at 0.2 m/s,
 # evenly spaced from 2 m, alternately in the inner and outer lane, no lane changes, 5 s penalty. Pair with a
 # collision termination.
-obstacles: {count: 0}
+obstacles:
+  count: 0
+  type: box_obstacle
+  bot_car: false
+  min_gap_pct: 2.0
+  randomize: false
+  positions: []
 bots:
   count: 3
   speed_mps: 0.2
