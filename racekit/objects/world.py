@@ -190,8 +190,10 @@ class ObjectWorld:
         dist = self.bot_start[cars] + bots.speed_mps * t[:, None]
         outer = self.outer[cars, self.n_obstacles :]
         here = self.lanes.along(outer, dist)
-        start, end = self.change_start[cars], self.change_end[cars]
-        changing = (t[:, None] >= start) & (t[:, None] < end)
+        # Past its end a change counts as done (w = 1) until advance() swaps the lanes, so a heading measured
+        # across the end sees the new lane.
+        start = self.change_start[cars]
+        changing = t[:, None] >= start
         if not np.any(changing):
             return here
         w = np.clip((t[:, None] - start) / self._change_s, 0.0, 1.0)
