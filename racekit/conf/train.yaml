@@ -1,6 +1,7 @@
 # racekit's primary config: `racekit train` composes this with the groups below and your overrides. The groups
-# below are the base every preset starts from (the thesis's formulation); experiment=racing_batched (the racing
-# formulation, PPO on 128 cars) is the fastest pure-RL agent measured (docs/results/learning/).
+# below are the base every preset starts from (the thesis's formulation); the default preset, experiment=racing_batched
+# (the racing formulation, PPO on 128 cars), is the fastest pure-RL agent measured (docs/results/learning/).
+# `experiment=thesis_formulation` is the thesis's formulation alone (the default until 2026-12-17).
 defaults:
   - backend: simple2d
   - track: oval
@@ -14,8 +15,8 @@ defaults:
   - demo: none
   - objects: none
   - _self_
-  # after _self_: an experiment preset's values (name, env.action_hz, ...) override this file's defaults
-  - experiment: null
+  # after _self_: an experiment preset's values (name, n_envs, ...) override this file's defaults
+  - experiment: racing_batched
 
 name: default
 # reference results `racekit report` sets beside this run's (racekit/data/NAME.yaml, package:path or a path)

@@ -13,7 +13,7 @@ def test_a_run_takes_one_torch_thread_and_numba_threads_only_for_big_batches() -
     cores = available_cores()
     before = torch.get_num_threads(), numba.get_num_threads()
     try:
-        small = configure_threads(load_spec([]))
+        small = configure_threads(load_spec(["n_envs=8"]))
         assert (small.torch, small.numba) == (1, 1)
         assert (torch.get_num_threads(), numba.get_num_threads()) == (1, 1)
         big = configure_threads(load_spec(["n_envs=256"]))

@@ -71,6 +71,7 @@ def test_same_seed_same_run(tmp_path: Path) -> None:
         run = tmp_path / name
         result = run_racekit(
             "train",
+            "experiment=thesis_formulation",  # SAC: its replay buffer's sampling must be seeded too
             "budget.steps=200",
             "algo.learning_starts=50",
             "seed=7",
@@ -89,6 +90,7 @@ def test_multirun_with_the_joblib_launcher(tmp_path: Path) -> None:
     result = run_racekit(
         "train",
         "-m",
+        "experiment=thesis_formulation",
         "seed=1,2",
         "budget.steps=150",
         "algo.learning_starts=50",
@@ -116,6 +118,7 @@ def test_resume_after_kill_9(tmp_path: Path) -> None:
     args = [
         str(exe),
         "train",
+        "experiment=thesis_formulation",
         "budget.steps=1200",
         "algo.learning_starts=50",
         "checkpoint.every_steps=200",
@@ -218,7 +221,7 @@ def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
         (["observation.lidar.rays=0"], "observation.lidar.rays"),
         (["observation.lidar.fov_deg=400"], "observation.lidar.fov_deg"),
         (["reward=nope"], "reward=nope: unknown reward option 'nope'. Options: progress, "),
-        (["reward.speed.type=nope"], "reward.speed.type: unknown reward term 'nope'"),
+        (["reward.progress.type=nope"], "reward.progress.type: unknown reward term 'nope'"),
         (["algo.batch_sizee=3"], "algo.batch_sizee"),
         (["vehicle.mass_kg=-3"], "vehicle.mass_kg"),
         (["track=file", "track.path=/nonexistent/track.npy"], "track.path"),
@@ -291,8 +294,8 @@ def test_batched_training_with_ppo_and_four_cars(tmp_path: Path) -> None:
     """n_envs > 1 steps the batched backend through the SB3 VecEnv: PPO's rollouts fill from 4 cars at once."""
     run = tmp_path / "run"
     result = run_racekit(
-        "train", "algo=ppo", "n_envs=4", "algo.n_steps=32", "algo.batch_size=64", "budget.steps=256",
-        "log.progress_bar=false", f"hydra.run.dir={run}", cwd=tmp_path,
+        "train", "experiment=thesis_formulation", "algo=ppo", "n_envs=4", "algo.n_steps=32", "algo.batch_size=64",
+        "budget.steps=256", "log.progress_bar=false", f"hydra.run.dir={run}", cwd=tmp_path,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr[-3000:]
     progress = json.loads((run / "models" / "progress.json").read_text())
@@ -307,8 +310,8 @@ def test_batched_training_with_ppo_and_four_cars(tmp_path: Path) -> None:
 def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
     run = tmp_path / "run"
     exe = Path(sys.executable).with_name("racekit")
-    args = [str(exe), "train", "budget.steps=800", "algo.learning_starts=50", "checkpoint.every_steps=200",
-            "log.progress_bar=false", f"hydra.run.dir={run}"]  # fmt: skip
+    args = [str(exe), "train", "experiment=thesis_formulation", "budget.steps=800", "algo.learning_starts=50",
+            "checkpoint.every_steps=200", "log.progress_bar=false", f"hydra.run.dir={run}"]  # fmt: skip
     # A job started in the background by a non-interactive shell (as CI may start the suite) inherits SIGINT
     # ignored; give the child the default disposition, as a terminal would.
     proc = subprocess.Popen(args, cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},

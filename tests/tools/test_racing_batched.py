@@ -20,6 +20,10 @@ def test_the_preset_is_the_racing_formulation_on_128_ppo_cars() -> None:
     assert len(load_spec(["experiment=racing_batched", "curriculum=stages8"]).curriculum.stages) == 8
 
 
+def test_the_default_is_the_preset() -> None:
+    assert load_spec([]) == load_spec(["experiment=racing_batched"])
+
+
 def test_the_deepracer_preset_rescales_the_racing_formulation_to_the_small_car() -> None:
     spec, batched = load_spec(["experiment=racing_deepracer"]), load_spec(["experiment=racing_batched"])
     assert spec.vehicle.name == "deepracer" and spec.track.params.route == "reinvent_base"  # type: ignore[union-attr]

@@ -20,7 +20,7 @@ from racekit.tracks.generator import oval_track
 from racekit.tracks.loaders import tum_circuit
 from tests.conftest import SHARED_RUN, copy_of_tiny_run, run_racekit
 
-QUICK = ["budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false"]
+QUICK = ["experiment=thesis_formulation", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false"]
 
 
 def _csv(path: Path) -> list[dict[str, str]]:

@@ -21,7 +21,7 @@ from racekit.tools.tune import NO_LAP_S, objective_value, parse_args
 from tests.conftest import run_racekit
 
 SPACE = ["tune.space.reward.steer.beta=uniform(0.1,0.5)", "tune.space.algo.learning_rate=loguniform(1e-4,1e-3)"]
-QUICK = ["budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false"]
+QUICK = ["experiment=thesis_formulation", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false"]
 
 
 def _study(tune_dir: Path) -> optuna.Study:
@@ -108,7 +108,8 @@ def test_study_continues_when_the_command_runs_again(tmp_path: Path, capsys: pyt
 def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
     tune_dir = tmp_path / "tune"
     args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.n_trials=1", "tune.pruner=none", "budget.steps=400",
-            "algo.learning_starts=50", "log.progress_bar=false", "checkpoint.every_steps=100"]  # fmt: skip
+            "experiment=thesis_formulation", "algo.learning_starts=50", "log.progress_bar=false",
+            "checkpoint.every_steps=100"]  # fmt: skip
     exe = Path(sys.executable).with_name("racekit")
     proc = subprocess.Popen([str(exe), *args], cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip

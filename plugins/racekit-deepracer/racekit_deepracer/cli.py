@@ -16,15 +16,9 @@ from pathlib import Path
 
 from racekit.api import ConfigError, RacekitError
 
-#: What every DeepRacer run uses: the car, 15 Hz, DeepRacer's episodes, racekit's LiDAR observation.
-DEEPRACER_SETUP = [
-    "vehicle=deepracer",
-    "termination=deepracer",
-    "curriculum=deepracer",
-    "observation=deepracer",
-    "env.action_hz=15",
-    "track=reinvent2018",
-]
+#: What every DeepRacer run uses (experiment=deepracer: the car, 15 Hz, DeepRacer's episodes, racekit's LiDAR
+#: observation), whatever racekit's own default experiment is.
+DEEPRACER_SETUP = ["experiment=deepracer"]
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -35,7 +29,7 @@ def _train(args: argparse.Namespace) -> int:
     user = list(args.overrides)
     metadata = Path(args.model_metadata) if args.model_metadata else None
     hyper = Path(args.hyperparameters) if args.hyperparameters else None
-    probe = load_spec([*DEEPRACER_SETUP, "action=deepracer_continuous", "algo=ppo", *_no_hydra(user)])
+    probe = load_spec([*DEEPRACER_SETUP, *_no_hydra(user)])
     imported = overrides_from_files(metadata, hyper, DeepRacerGeometry(build_track(probe)).length)
     run_dirs = [o.split("=", 1)[1] for o in user if o.startswith("hydra.run.dir=")]
     run_dir = Path(run_dirs[-1]) if run_dirs else Path("outputs") / time.strftime("%Y-%m-%d/%H-%M-%S")

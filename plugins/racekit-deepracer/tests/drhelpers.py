@@ -14,10 +14,7 @@ from racekit.core.spec import ExperimentSpec
 from racekit.envs import RaceCore
 
 ROUTES = Path(__file__).resolve().parents[3] / "racekit" / "tracks" / "data" / "deepracer"
-DEEPRACER = [
-    "vehicle=deepracer", "action=deepracer_continuous", "termination=deepracer", "curriculum=deepracer",
-    "observation=deepracer", "env.action_hz=15", "algo=ppo",
-]  # fmt: skip
+DEEPRACER = ["experiment=deepracer"]  # the car, its observation, actions, reset rules, 15 Hz and PPO
 
 
 def deepracer_spec(*overrides: str) -> ExperimentSpec:

@@ -32,10 +32,10 @@ def test_a_reward_file_named_by_a_shared_config_runs_only_once_allowed(
     conf = tmp_path / "conf" / "experiment"
     conf.mkdir(parents=True)
     (conf / "shared.yaml").write_text(
-        f"# @package _global_\ndefaults:\n  - override /reward: deepracer\nreward:\n  file: {reward}\n"
+        f"# @package _global_\ndefaults:\n  - deepracer\n  - override /reward: deepracer\nreward:\n  file: {reward}\n"
     )
     add_config_dir(str(tmp_path / "conf"))
-    overrides = [*DEEPRACER, "track=reinvent2018", "experiment=shared"]
+    overrides = ["track=reinvent2018", "experiment=shared"]  # a shared preset on experiment=deepracer
     spec = load_spec(overrides)  # composing and validating run nothing
     with pytest.raises(ConfigError, match=r"reward\.file: .*shared_reward\.py: this code file is named by a config"):
         RaceCore(spec, n=1, seed=0)
