@@ -57,14 +57,15 @@ class CommonParams(Params):
     """Arguments every SB3 algorithm takes.
 
     Args:
-        policy: SB3 policy name.
+        policy: SB3 policy name: ``MlpPolicy`` (becomes ``CnnPolicy`` where the observation is an image, a
+            camera's) or ``CnnPolicy`` (image observations only).
         learning_rate: Adam learning rate.
         gamma: discount factor.
         policy_kwargs: network shape.
         verbose: SB3 verbosity (0 quiet).
     """
 
-    policy: Literal["MlpPolicy"] = "MlpPolicy"
+    policy: Literal["MlpPolicy", "CnnPolicy"] = "MlpPolicy"
     learning_rate: float = Field(3e-4, gt=0.0)
     gamma: float = Field(0.99, gt=0.0, le=1.0)
     policy_kwargs: PolicyKwargs = PolicyKwargs()

@@ -17,6 +17,7 @@ from pydantic import Field, model_validator
 from racekit.components import fused as fz
 from racekit.components.context import StepContext, World
 from racekit.core.registry import Params, Registry
+from racekit.sensors.camera import Camera, CameraModel, TrackTexture
 from racekit.sensors.lidar import LidarGrid, cast_rays
 from racekit.tracks import Track
 
@@ -355,3 +356,88 @@ def track_ahead(params: TrackAheadParams, world: World) -> ObservationComponent:
         return out
 
     return ObservationComponent(np.array(low), np.array(high), fn, tuple(fused))
+
+
+class ImageObservation(ObservationComponent):
+    """An image block: the whole observation when present (a ``uint8`` ``Box`` of shape
+    ``(channels * stack, height, width)``, the layout SB3's ``CnnPolicy`` takes without transposing).
+
+    Args:
+        shape: ``(channels, height, width)`` of one frame.
+        stack: frames stacked along the channels, newest last (the env keeps them per car).
+        fn: context -> ``(N, channels, height, width)`` uint8 frames.
+    """
+
+    def __init__(self, shape: tuple[int, int, int], stack: int, fn: Callable[[StepContext], np.ndarray]) -> None:
+        super().__init__(np.zeros(0), np.zeros(0), fn, None)
+        self.shape = shape
+        self.stack = stack
+
+
+class CameraParams(Params):
+    """A front camera rendered from the track's geometry (:mod:`racekit.sensors.camera`). The defaults are AWS
+    DeepRacer's (``docs/camera.md``): 160 x 120, grayscale, one frame, 1.13 rad horizontal field of view, 15
+    degrees down, 0.126 m above the ground and 0.145 m ahead of the car's centre.
+
+    Args:
+        width, height: image size, pixels.
+        channels: 1 (grayscale, DeepRacer's luminance) or 3 (RGB).
+        stack: consecutive frames stacked along the channels (1-4), newest last.
+        fov_deg: horizontal field of view, degrees.
+        pitch_deg: downward tilt of the camera, degrees.
+        height_m: camera height above the ground, m.
+        forward_m: camera position ahead of the car's reference point, m.
+        supersample: rays per pixel along each axis, averaged (DeepRacer renders 640 x 480 and downsizes).
+        border_m: width of the white border lines inside each edge, m.
+        centre_m: width of the centre line, m (0: none).
+        dash_m, gap_m: the centre line's dashes and gaps, m (gap 0: a solid line).
+        texture_cell_m: cell of the track's top-down texture, m (None: 1 cm, coarser on tracks over ~16 M cells).
+    """
+
+    width: int = Field(160, ge=8, le=1024)
+    height: int = Field(120, ge=8, le=1024)
+    channels: Literal[1, 3] = 1
+    stack: int = Field(1, ge=1, le=4)
+    fov_deg: float = Field(math.degrees(1.13), gt=0.0, lt=180.0)
+    pitch_deg: float = Field(15.0, gt=-90.0, lt=90.0)
+    height_m: float = Field(0.126, gt=0.0)
+    forward_m: float = 0.145
+    supersample: int = Field(2, ge=1, le=4)
+    border_m: float = Field(0.05, ge=0.0)
+    centre_m: float = Field(0.05, ge=0.0)
+    dash_m: float = Field(0.15, gt=0.0)
+    gap_m: float = Field(0.15, ge=0.0)
+    texture_cell_m: float | None = Field(None, gt=0.0)
+
+
+#: ``world.shared`` key of the objects a camera sees: a callable ``ctx -> (boxes, heights, counts)`` (the arrays
+#: of :meth:`racekit.sensors.camera.Camera.render`, one row per car of ``ctx``) or None; read at every frame.
+CAMERA_OBJECTS = "camera_objects"
+
+
+@OBSERVATIONS.register("camera", CameraParams)
+def camera(params: CameraParams, world: World) -> ObservationComponent:
+    """A front camera's image of the road, borders, centre line and objects ahead (uint8, channel first)."""
+    # One texture per env and paint (the cars of a batch share it).
+    key = ("camera_texture", params.texture_cell_m, params.border_m, params.centre_m, params.dash_m, params.gap_m)
+    texture = world.shared.get(key)
+    if texture is None:
+        texture = world.shared[key] = TrackTexture(
+            world.track, params.texture_cell_m, params.border_m, params.centre_m, params.dash_m, params.gap_m
+        )
+    model = CameraModel(
+        params.width, params.height, math.radians(params.fov_deg), math.radians(params.pitch_deg), params.height_m,
+        params.forward_m, params.supersample,
+    )  # fmt: skip
+    cam = Camera(model, texture, params.channels)
+
+    def fn(ctx: StepContext) -> np.ndarray:
+        a = ctx.after
+        objects = world.shared.get(CAMERA_OBJECTS)
+        found = objects(ctx) if objects is not None else None
+        if found is None:
+            return cam.render(a.x, a.y, a.yaw)
+        boxes, heights, counts = found
+        return cam.render(a.x, a.y, a.yaw, boxes, heights, counts)
+
+    return ImageObservation(cam.shape, params.stack, fn)

@@ -19,12 +19,13 @@ from racekit.backends import BACKENDS, Backend
 from racekit.components.actions import ACTIONS, ActionMap
 from racekit.components.context import Snapshot, StepContext, World, restart, snapshot
 from racekit.components.fused import NO_TERMINATION, FusedPlan, Kind
-from racekit.components.observations import OBSERVATIONS
+from racekit.components.observations import OBSERVATIONS, ImageObservation
 from racekit.components.rewards import REWARDS
 from racekit.components.terminations import TERMINATIONS
-from racekit.core.errors import ActionError
+from racekit.core.errors import ActionError, ConfigError
 from racekit.core.spec import ExperimentSpec, RandomStart
 from racekit.envs.baseline_hook import baseline_controller_for
+from racekit.envs.frames import FrameStack
 from racekit.envs.start_plan import StartPlan
 from racekit.tracks import TRACKS, Track
 
@@ -71,7 +72,7 @@ class StepResult:
     """One step of N cars.
 
     Args:
-        obs: ``(N, obs_dim)`` float32.
+        obs: ``(N, obs_dim)`` float32, or ``(N, C, H, W)`` uint8 for an image observation.
         reward: ``(N,)``.
         terminated: ``(N,)`` bool (failure or success).
         truncated: ``(N,)`` bool (out of time).
@@ -136,6 +137,22 @@ class RaceCore:
             np.concatenate([low, extra_low]), np.concatenate([high, extra_high]), dtype=np.float32
         )
         self._obs_low, self._obs_high = low.astype(np.float32), high.astype(np.float32)
+        #: The stacked frames of an image observation (a camera), None for a vector observation.
+        self.frames: FrameStack | None = None
+        self._image: ImageObservation | None = None
+        images = [name for name, o in zip(spec.observation, self.observers, strict=True) if isinstance(o, ImageObservation)]
+        if images:
+            others = [name for name in spec.observation if name not in images[:1]]
+            if others or self._extra:
+                extra = [f"the action's {self._extra} observation columns"] if self._extra else []
+                raise ConfigError(
+                    f"observation.{images[0]}: an image is the whole observation (SB3's CnnPolicy takes one image); "
+                    f"drop {', '.join([f'observation.{n}' for n in others] + extra)}"
+                )
+            self._image = self.observers[0]  # type: ignore[assignment]  # the only one, checked above
+            assert self._image is not None
+            self.frames = FrameStack(n, self._image.shape, self._image.stack)
+            self.observation_space = self.frames.space  # type: ignore[assignment]  # a uint8 image Box
         ends = np.cumsum([0] + [o.size for o in self.observers])
         self._obs_columns = [slice(int(a), int(b)) for a, b in itertools.pairwise(ends)]
         self.action_space = self.action_map.space
@@ -213,6 +230,13 @@ class RaceCore:
         idx = np.arange(self.n) if index is None else np.asarray(index)
         if idx.size:
             self._place(idx)
+        if self.frames is not None:
+            everyone = index is None or self._last_obs is None
+            rows = np.arange(self.n) if everyone else idx
+            ctx = self._context(np.zeros((self.n, *self.action_shape)), np.zeros(self.n)) if everyone else None
+            frames = self._observe(ctx if ctx is not None else self._subset_context(idx))
+            obs = self._last_obs = self.frames.start(rows, frames)
+            return obs
         if self.fused is not None:
             assert self.snap is not None
             if index is None or self._last_obs is None:
@@ -234,6 +258,9 @@ class RaceCore:
         and re-measured ``snap``, as the lap-time wing's replay does); also the next step's previous observation."""
         assert self.snap is not None, "call reset() first"
         rows = np.arange(self.n)
+        if self.frames is not None:
+            obs = self._last_obs = self.frames.start(rows, self._observe(self._subset_context(rows)))
+            return obs
         if self.fused is not None:
             obs = np.empty((self.n, self._obs_dim), dtype=np.float32)
             self.fused.observe(rows, self.snap, self.backend.state, obs)
@@ -372,6 +399,8 @@ class RaceCore:
         )
 
     def _observe(self, ctx: StepContext) -> np.ndarray:
+        if self._image is not None:
+            return self._image.fn(ctx)  # uint8 frames, within their bounds by construction
         obs = np.empty((ctx.steps.shape[0], self._obs_low.shape[0]), dtype=np.float32)
         for observer, columns in zip(self.observers, self._obs_columns, strict=True):
             block = observer.fn(ctx)
@@ -436,8 +465,11 @@ class RaceCore:
             reward = np.where(ended_mask, self._penalties[code_or_none], 0.0)
         for reward_term in self.rewards:
             reward += reward_term(ctx)
-        obs = self._last_obs = self._observe(ctx)
-        obs = self._with_extra(obs, self._all) if self._measure else obs
+        if self.frames is not None:
+            obs = self._last_obs = self.frames.push(self._observe(ctx))
+        else:
+            obs = self._last_obs = self._observe(ctx)
+            obs = self._with_extra(obs, self._all) if self._measure else obs
         if code_or_none is None:
             return self._running(obs, reward)
         return self._ended(code_or_none, before, obs, reward)

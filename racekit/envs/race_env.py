@@ -30,6 +30,8 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
     A ``Box`` concatenating the ``observation`` group's components in config order; ``racekit list observation``
     shows them. The thesis's: heading error, elevation angle, speed, electrics (RPM, gear, throttle, brake,
     steering, wheel speed), 31 LiDAR rays over 270 degrees, speed along the centre line.
+    A camera (``observation=deepracer_camera``) is the whole observation: a ``uint8`` ``Box`` of shape
+    ``(channels * stack, height, width)`` (``docs/camera.md``).
 
     ## Rewards
     The weighted sum of the ``reward`` group's terms plus the penalty of the termination that ended the episode.

@@ -189,7 +189,26 @@ def make_model(
         n_step = kwargs.get("replay_buffer_kwargs", {})
         kwargs["replay_buffer_class"] = NStepDemoReplayBuffer if n_step else DemoReplayBuffer
         kwargs["replay_buffer_kwargs"] = {**n_step, "demonstrations": demos, "share": spec.demo.share}
-    return entry.cls(spec.algo.params.policy, env, seed=spec.seed, device=spec.device, **kwargs)
+    policy = policy_for(spec.algo.params.policy, env.observation_space)
+    return entry.cls(policy, env, seed=spec.seed, device=spec.device, **kwargs)
+
+
+def policy_for(name: str, space: Any) -> str:
+    """The SB3 policy for ``space``: ``CnnPolicy`` for an image (a camera's uint8 ``(C, H, W)`` box), whether
+    ``name`` is the default ``MlpPolicy`` or ``CnnPolicy``; ``name`` otherwise.
+
+    Raises:
+        ConfigError: ``CnnPolicy`` on a vector observation.
+    """
+    image = len(space.shape or ()) == 3 and space.dtype == np.uint8
+    if image:
+        return "CnnPolicy"
+    if name == "CnnPolicy":
+        raise ConfigError(
+            f"algo.policy=CnnPolicy needs an image observation (a camera: observation=deepracer_camera); this "
+            f"observation is a vector of {int(np.prod(space.shape))} values: use algo.policy=MlpPolicy"
+        )
+    return name
 
 
 def train(

@@ -101,19 +101,31 @@ def model_metadata(spec: ExperimentSpec) -> tuple[dict[str, Any], dict[str, str]
         trainer = algo
         source["training_algorithm"] = f"no counterpart: algo={algo} is neither clipped_ppo nor sac; its racekit name"
     lidar = any(c.type == "lidar" for c in spec.observation.values())
-    sensor = ["LIDAR"] if lidar else []
+    cameras = [c for c in spec.observation.values() if c.type == "camera"]
     names = ", ".join(sorted({c.type for c in spec.observation.values()}))
-    source["sensor"] = f"nearest name for racekit's observation ({names}); DeepRacer's camera is not simulated" + (
-        "" if lidar else ": no LiDAR either, so an empty list"
-    )
-    source["neural_network"] = (
-        f"no counterpart: DeepRacer names only CNNs; racekit's {spec.algo.params.policy} on the vector observation"
-    )
+    network = NETWORK
+    if cameras:
+        sensor = ["FRONT_FACING_CAMERA"]
+        source["sensor"] = "observation: a camera (racekit renders DeepRacer's front camera, docs/camera.md)"
+        network = "DEEP_CONVOLUTIONAL_NETWORK_SHALLOW"
+        source["neural_network"] = (
+            "SB3's CnnPolicy (NatureCNN): the same three convolutions as DeepRacer's shallow CNN ([32, 8, 4], "
+            "[64, 4, 2], [64, 3, 1]), then a 512-unit layer"
+        )
+    else:
+        sensor = ["LIDAR"] if lidar else []
+        source["sensor"] = (
+            f"nearest name for racekit's observation ({names}); DeepRacer's camera is observation=deepracer_camera"
+            + ("" if lidar else ": no LiDAR either, so an empty list")
+        )
+        source["neural_network"] = (
+            f"no counterpart: DeepRacer names only CNNs; racekit's {spec.algo.params.policy} on the vector observation"
+        )
     source["version"] = "racekit's car has the version >= 3 wheel radius and version >= 4 synchronous stepping"
     data = {
         "action_space": space,
         "sensor": sensor,
-        "neural_network": NETWORK,
+        "neural_network": network,
         "training_algorithm": trainer,
         "action_space_type": kind,
         "version": VERSION,
