@@ -32,6 +32,7 @@ from racekit.core.config import load_spec
 from racekit.core.errors import ConfigError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs import RaceCore, RaceEnv, RaceVecEnv
+from racekit.tools.camera_bench import main as camera_main
 from racekit.tools.learning_bench import main as learning_main
 from racekit.tracks.angles import wrap_angle
 
@@ -380,11 +381,14 @@ def format_cold_start(r: dict[str, Any]) -> str:
 
 def main(args: list[str]) -> int:
     """``racekit bench [track=NAME] [seconds=S] [quick=true] [out=FILE]``; ``racekit bench cold_start [repeats=N]``;
-    ``racekit bench learning ...`` (:mod:`racekit.tools.learning_bench`)."""
+    ``racekit bench learning ...`` (:mod:`racekit.tools.learning_bench`); ``racekit bench camera ...``
+    (:mod:`racekit.tools.camera_bench`)."""
     if args[:1] == ["cold_start"]:
         return _cold_start_main(args[1:])
     if args[:1] == ["learning"]:
         return learning_main(args[1:])
+    if args[:1] == ["camera"]:
+        return camera_main(args[1:])
     options: dict[str, str] = {}
     for arg in args:
         key, sep, value = arg.partition("=")

@@ -1,0 +1,138 @@
+"""``racekit bench camera``: the front camera's render rate and one car training on it, beside DeepRacer's 15 Hz.
+
+DeepRacer's simulator steps its car in real time, 15 frames a second; racekit's figure is how many times faster one
+car trains on one core: env steps/s of PPO with SB3's CnnPolicy on ``observation=deepracer_camera`` (the rollouts
+and the updates together) over 15. Measured in the same run, for scale: the renderer alone, the env stepping
+without learning, and the same env with the DeepRacer preset's LiDAR observation.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from racekit.core.config import load_spec
+from racekit.core.errors import ConfigError
+from racekit.envs import RaceEnv, RaceVecEnv
+
+#: DeepRacer's simulator: one car, real time at its 15 Hz control rate.
+DEEPRACER_STEPS_PER_S = 15.0
+PRESET = ["experiment=deepracer_ex1"]
+CAMERA = "observation=deepracer_camera"
+
+
+def _per_s(fn: Any, count: int, seconds: float, warmup: int = 5) -> float:
+    """Calls ``fn`` for about ``seconds`` after ``warmup`` calls; ``count`` items per call, returns items/s."""
+    for _ in range(warmup):
+        fn()
+    calls, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        fn()
+        calls += 1
+    return calls * count / (time.perf_counter() - start)
+
+
+def _env_rate(overrides: list[str], seconds: float) -> float:
+    env = RaceEnv(load_spec(overrides), seed=0)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.0, 1.0, size=(256, *env.action_space.shape)).astype(np.float32)
+    i = 0
+
+    def step() -> None:
+        nonlocal i
+        _, _, terminated, truncated, _ = env.step(actions[i % 256])
+        i += 1
+        if terminated or truncated:
+            env.reset()
+
+    return _per_s(step, 1, seconds, warmup=20)
+
+
+def run(seconds: float = 3.0, train_steps: int = 1024, extra: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Every measurement; the results ``racekit bench camera`` prints."""
+    # Imported on call: torch and SB3 load for the training measurement only.
+    import torch
+
+    from racekit.tools.bench import _train_rate
+
+    torch.set_num_threads(1)
+    camera = [*PRESET, CAMERA, *extra]
+    try:
+        spec = load_spec(camera)
+    except ConfigError as exc:
+        raise ConfigError(f"racekit bench camera needs the racekit-deepracer plugin's options ({exc})") from None
+    core = RaceVecEnv(spec, 1, seed=0).core
+    assert core._image is not None
+    results: dict[str, Any] = {"overrides": camera, "frame": list(core.observation_space.shape or ())}
+    render = core._image.fn
+    ctx = core._subset_context(np.arange(1))
+    results["render_frames_per_s_1"] = _per_s(lambda: render(ctx), 1, seconds)
+    many = RaceVecEnv(spec, 16, seed=0).core
+    many_ctx = many._subset_context(np.arange(16))
+    results["render_frames_per_s_16"] = _per_s(lambda: many._image.fn(many_ctx), 16, seconds)  # type: ignore[union-attr]
+    results["env_steps_per_s_camera"] = _env_rate(camera, seconds)
+    results["env_steps_per_s_lidar"] = _env_rate([*PRESET, *extra], seconds)
+    # Whole PPO iterations at the preset's epochs and minibatch: the learning cost per env step does not depend on
+    # the rollout length, so a shorter rollout measures the same rate sooner.
+    n_steps = max(train_steps // 2, spec.algo.params.batch_size)  # type: ignore[union-attr]
+    ppo = load_spec([*camera, f"algo.n_steps={n_steps}"])
+    results["train"] = {
+        "algo": ppo.algo.type, "n_steps": n_steps, "batch_size": ppo.algo.params.batch_size,  # type: ignore[union-attr]
+        "n_epochs": ppo.algo.params.n_epochs,  # type: ignore[union-attr]
+    }  # fmt: skip
+    results["train_steps_per_s"] = _train_rate(ppo, RaceVecEnv(ppo, 1, seed=0), train_steps)
+    results["x_deepracer_real_time"] = results["train_steps_per_s"] / DEEPRACER_STEPS_PER_S
+    results["load_average"] = list(os.getloadavg())
+    results["cores"] = os.cpu_count()
+    return results
+
+
+def format_results(r: dict[str, Any]) -> str:
+    """The table of :func:`run`."""
+    t = r["train"]
+    rows = [
+        ("render, 1 car (frames/s)", r["render_frames_per_s_1"]),
+        ("render, 16 cars in one call (frames/s)", r["render_frames_per_s_16"]),
+        ("env steps/s, 1 car, camera (no learning)", r["env_steps_per_s_camera"]),
+        ("env steps/s, 1 car, the preset's LiDAR (no learning)", r["env_steps_per_s_lidar"]),
+        (f"training steps/s, 1 car, {t['algo']} CnnPolicy, {t['n_epochs']} epochs", r["train_steps_per_s"]),
+    ]
+    lines = [
+        f"camera {' x '.join(map(str, r['frame']))} ({' '.join(r['overrides'])}), torch 1 thread",
+        f"| {'measurement':<58} | {'per s':>9} | {'x 15 Hz':>8} |",
+        f"|{'-' * 60}|{'-' * 11}|{'-' * 10}|",
+        *(f"| {label:<58} | {v:>9.1f} | {v / DEEPRACER_STEPS_PER_S:>8.1f} |" for label, v in rows),
+        f"one car trains at {r['x_deepracer_real_time']:.1f}x DeepRacer's real time (15 steps/s); load average "
+        + ", ".join(f"{v:.2f}" for v in r["load_average"])
+        + f" on {r['cores']} cores",
+    ]
+    return "\n".join(lines)
+
+
+def main(args: list[str]) -> int:
+    """``racekit bench camera [seconds=S] [train_steps=N] [out=FILE] [OVERRIDES...]`` (overrides: ``key=value``
+    with a dot, e.g. ``observation.camera.channels=3`` or ``algo.n_epochs=3``)."""
+    options: dict[str, str] = {}
+    extra: list[str] = []
+    for arg in args:
+        key, sep, value = arg.partition("=")
+        if sep and "." in key:
+            extra.append(arg)
+            continue
+        if not sep or key not in ("seconds", "train_steps", "out"):
+            raise ConfigError(
+                f"racekit bench camera: unknown argument '{arg}'. Use seconds=, train_steps=, out= or a config "
+                "override such as observation.camera.channels=3"
+            )
+        options[key] = value
+    results = run(float(options.get("seconds", 3.0)), int(options.get("train_steps", 1024)), tuple(extra))
+    print(format_results(results))
+    if "out" in options:
+        Path(options["out"]).write_text(json.dumps(results, indent=2))
+    return 0
