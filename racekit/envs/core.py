@@ -140,7 +140,9 @@ class RaceCore:
         #: The stacked frames of an image observation (a camera), None for a vector observation.
         self.frames: FrameStack | None = None
         self._image: ImageObservation | None = None
-        images = [name for name, o in zip(spec.observation, self.observers, strict=True) if isinstance(o, ImageObservation)]
+        images = [
+            name for name, o in zip(spec.observation, self.observers, strict=True) if isinstance(o, ImageObservation)
+        ]
         if images:
             others = [name for name in spec.observation if name not in images[:1]]
             if others or self._extra:

@@ -195,10 +195,10 @@ def _paint(
         if length2 == 0.0:
             continue
         length = math.sqrt(length2)
-        i_lo = max(int(math.floor((min(ax, ax + ex) - reach - x0) / cell)), 0)
-        i_hi = min(int(math.floor((max(ax, ax + ex) + reach - x0) / cell)), nx - 1)
-        j_lo = max(int(math.floor((min(ay, ay + ey) - reach - y0) / cell)), 0)
-        j_hi = min(int(math.floor((max(ay, ay + ey) + reach - y0) / cell)), ny - 1)
+        i_lo = max(math.floor((min(ax, ax + ex) - reach - x0) / cell), 0)
+        i_hi = min(math.floor((max(ax, ax + ex) + reach - x0) / cell), nx - 1)
+        j_lo = max(math.floor((min(ay, ay + ey) - reach - y0) / cell), 0)
+        j_hi = min(math.floor((max(ay, ay + ey) + reach - y0) / cell), ny - 1)
         for i in range(i_lo, i_hi + 1):
             px = x0 + (i + 0.5) * cell - ax
             for j in range(j_lo, j_hi + 1):
@@ -331,8 +331,8 @@ def render_car(
                     acc_g += k * object_rgb[1]
                     acc_b += k * object_rgb[2]
                 elif t_ground < np.inf:
-                    ix = int(math.floor((ox + t_ground * wx - tx0) / cell))
-                    iy = int(math.floor((oy + t_ground * wy - ty0) / cell))
+                    ix = math.floor((ox + t_ground * wx - tx0) / cell)
+                    iy = math.floor((oy + t_ground * wy - ty0) / cell)
                     code = codes[ix, iy] if (0 <= ix < nx and 0 <= iy < ny) else 0
                     acc_r += palette[code, 0]
                     acc_g += palette[code, 1]

@@ -26,15 +26,46 @@ PRESET = ["experiment=deepracer_ex1"]
 CAMERA = "observation=deepracer_camera"
 
 
-def _per_s(fn: Any, count: int, seconds: float, warmup: int = 5) -> float:
-    """Calls ``fn`` for about ``seconds`` after ``warmup`` calls; ``count`` items per call, returns items/s."""
+def _per_s(fn: Any, count: int, seconds: float, warmup: int = 5) -> tuple[float, float]:
+    """Calls ``fn`` for about ``seconds`` after ``warmup`` calls; ``count`` items per call. Returns items per
+    wall-clock second and per second of this process's CPU time (one core's rate on a busy machine)."""
     for _ in range(warmup):
         fn()
-    calls, start = 0, time.perf_counter()
+    calls, start, cpu = 0, time.perf_counter(), time.process_time()
     while time.perf_counter() - start < seconds:
         fn()
         calls += 1
-    return calls * count / (time.perf_counter() - start)
+    return calls * count / (time.perf_counter() - start), calls * count / (time.process_time() - cpu)
+
+
+def _train_rates(spec: Any, env: Any, steps: int) -> tuple[float, float]:
+    """Env steps per wall-clock and per CPU second of SB3 learning ``steps`` steps, the first rollout excluded."""
+    # Imported on call: torch and SB3 load for the training measurement only.
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from racekit.components.algos import ALGOS
+    from racekit.run.runner import make_model
+
+    entry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
+    model = make_model(spec, entry, env, total_steps=10 * steps)
+    warm = 4
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.start: tuple[float, float, int] | None = None
+
+        def _on_step(self) -> bool:
+            if self.start is None and self.num_timesteps >= warm:
+                self.start = (time.perf_counter(), time.process_time(), self.num_timesteps)
+            return True
+
+    clock = Clock()
+    model.learn(total_timesteps=warm + steps, callback=clock)
+    assert clock.start is not None
+    wall, cpu, n0 = clock.start
+    n = model.num_timesteps - n0
+    return n / (time.perf_counter() - wall), n / (time.process_time() - cpu)
 
 
 def _env_rate(overrides: list[str], seconds: float) -> float:
@@ -56,24 +87,25 @@ def _env_rate(overrides: list[str], seconds: float) -> float:
 
 def run(seconds: float = 3.0, train_steps: int = 1024, extra: tuple[str, ...] = ()) -> dict[str, Any]:
     """Every measurement; the results ``racekit bench camera`` prints."""
-    # Imported on call: torch and SB3 load for the training measurement only.
-    import torch
-
-    from racekit.tools.bench import _train_rate
+    import numba
+    import torch  # on call: torch loads for the training measurement only
 
     torch.set_num_threads(1)
+    numba.set_num_threads(1)  # one core, the issue's measure
     camera = [*PRESET, CAMERA, *extra]
     try:
         spec = load_spec(camera)
     except ConfigError as exc:
         raise ConfigError(f"racekit bench camera needs the racekit-deepracer plugin's options ({exc})") from None
     core = RaceVecEnv(spec, 1, seed=0).core
+    core.reset()
     assert core._image is not None
     results: dict[str, Any] = {"overrides": camera, "frame": list(core.observation_space.shape or ())}
     render = core._image.fn
     ctx = core._subset_context(np.arange(1))
     results["render_frames_per_s_1"] = _per_s(lambda: render(ctx), 1, seconds)
     many = RaceVecEnv(spec, 16, seed=0).core
+    many.reset()
     many_ctx = many._subset_context(np.arange(16))
     results["render_frames_per_s_16"] = _per_s(lambda: many._image.fn(many_ctx), 16, seconds)  # type: ignore[union-attr]
     results["env_steps_per_s_camera"] = _env_rate(camera, seconds)
@@ -86,8 +118,8 @@ def run(seconds: float = 3.0, train_steps: int = 1024, extra: tuple[str, ...] = 
         "algo": ppo.algo.type, "n_steps": n_steps, "batch_size": ppo.algo.params.batch_size,  # type: ignore[union-attr]
         "n_epochs": ppo.algo.params.n_epochs,  # type: ignore[union-attr]
     }  # fmt: skip
-    results["train_steps_per_s"] = _train_rate(ppo, RaceVecEnv(ppo, 1, seed=0), train_steps)
-    results["x_deepracer_real_time"] = results["train_steps_per_s"] / DEEPRACER_STEPS_PER_S
+    results["train_steps_per_s"] = _train_rates(ppo, RaceVecEnv(ppo, 1, seed=0), train_steps)
+    results["x_deepracer_real_time"] = results["train_steps_per_s"][1] / DEEPRACER_STEPS_PER_S
     results["load_average"] = list(os.getloadavg())
     results["cores"] = os.cpu_count()
     return results
@@ -104,13 +136,15 @@ def format_results(r: dict[str, Any]) -> str:
         (f"training steps/s, 1 car, {t['algo']} CnnPolicy, {t['n_epochs']} epochs", r["train_steps_per_s"]),
     ]
     lines = [
-        f"camera {' x '.join(map(str, r['frame']))} ({' '.join(r['overrides'])}), torch 1 thread",
-        f"| {'measurement':<58} | {'per s':>9} | {'x 15 Hz':>8} |",
-        f"|{'-' * 60}|{'-' * 11}|{'-' * 10}|",
-        *(f"| {label:<58} | {v:>9.1f} | {v / DEEPRACER_STEPS_PER_S:>8.1f} |" for label, v in rows),
-        f"one car trains at {r['x_deepracer_real_time']:.1f}x DeepRacer's real time (15 steps/s); load average "
-        + ", ".join(f"{v:.2f}" for v in r["load_average"])
-        + f" on {r['cores']} cores",
+        f"camera {' x '.join(map(str, r['frame']))} ({' '.join(r['overrides'])}), torch and numba 1 thread",
+        f"| {'measurement':<58} | {'per s':>9} | {'per CPU s':>9} | {'x 15 Hz':>8} |",
+        f"|{'-' * 60}|{'-' * 11}|{'-' * 11}|{'-' * 10}|",
+        *(
+            f"| {label:<58} | {wall:>9.1f} | {cpu:>9.1f} | {cpu / DEEPRACER_STEPS_PER_S:>8.1f} |"
+            for label, (wall, cpu) in rows
+        ),
+        f"one car trains at {r['x_deepracer_real_time']:.1f}x DeepRacer's real time (15 steps/s) per CPU second of "
+        "one core; load average " + ", ".join(f"{v:.2f}" for v in r["load_average"]) + f" on {r['cores']} cores",
     ]
     return "\n".join(lines)
 

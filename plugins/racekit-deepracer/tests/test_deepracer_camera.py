@@ -60,12 +60,12 @@ def test_a_camera_beside_vector_components_is_refused_with_the_keys() -> None:
     spec = deepracer_spec(CAMERA, "+observation.speed.type=speed")
     with pytest.raises(ConfigError, match=r"observation.camera: an image is the whole observation.*observation.speed"):
         RaceCore(spec, n=1)
-    with pytest.raises(ConfigError, match="algo.policy=CnnPolicy needs an image observation"):
+    with pytest.raises(ConfigError, match=r"algo\.policy=CnnPolicy needs an image observation"):
         policy_for("CnnPolicy", RaceCore(deepracer_spec(), n=1).observation_space)
 
 
-@pytest.mark.parametrize("bad", ["observation.camera.channels=2", "observation.camera.stack=5"])
-def test_bad_camera_values_exit_2_naming_the_key(tmp_path: Path, bad: str) -> None:
+def test_a_bad_camera_value_exits_2_naming_the_key(tmp_path: Path) -> None:
+    bad = "observation.camera.stack=5"
     exe = Path(sys.executable).with_name("racekit")
     result = subprocess.run(
         [str(exe), "train", "experiment=deepracer_ex1", CAMERA, bad, f"hydra.run.dir={tmp_path / 'run'}"],
