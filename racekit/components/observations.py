@@ -419,7 +419,7 @@ CAMERA_OBJECTS = "camera_objects"
 def camera(params: CameraParams, world: World) -> ObservationComponent:
     """A front camera's image of the road, borders, centre line and objects ahead (uint8, channel first)."""
     # One texture per env and paint (the cars of a batch share it).
-    key = ("camera_texture", params.texture_cell_m, params.border_m, params.centre_m, params.dash_m, params.gap_m)
+    key = f"camera_texture {params.texture_cell_m} {params.border_m} {params.centre_m} {params.dash_m} {params.gap_m}"
     texture = world.shared.get(key)
     if texture is None:
         texture = world.shared[key] = TrackTexture(

@@ -68,11 +68,12 @@ def _train_rates(spec: Any, env: Any, steps: int) -> tuple[float, float]:
     return n / (time.perf_counter() - wall), n / (time.process_time() - cpu)
 
 
-def _env_rate(overrides: list[str], seconds: float) -> float:
+def _env_rate(overrides: list[str], seconds: float) -> tuple[float, float]:
+    """One car's env steps per wall-clock and per CPU second, random actions, no learning."""
     env = RaceEnv(load_spec(overrides), seed=0)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1.0, 1.0, size=(256, *env.action_space.shape)).astype(np.float32)
+    actions = rng.uniform(-1.0, 1.0, size=(256, *(env.action_space.shape or ()))).astype(np.float32)
     i = 0
 
     def step() -> None:
