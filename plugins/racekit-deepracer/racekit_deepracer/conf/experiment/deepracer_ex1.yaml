@@ -4,7 +4,7 @@
 # Article hyperparameters: batch 128, entropy 0.01 (default), discount 'reduced' (no value given; racekit 0.99 against the console default 0.999), Huber, learning rate 0.0003 for the first hour then 0.0008 on a clone (racekit: 0.0003 throughout).
 # racekit mapping (racekit_deepracer.importer): n_steps = 20 episodes x one lap at the middle of the speed range
 # at 15 Hz = 2360; no gradient clipping (max_grad_norm 1e9); Huber loss is not in SB3 (MSE kept). Budget: 2 h of
-# console training at 15 steps/s = 108000 steps. DeepRacer's camera is not simulated: racekit's LiDAR observation.
+# console training at 15 steps/s = 108000 steps. racekit's LiDAR observation (observation=deepracer_camera: DeepRacer's camera).
 defaults:
   - override /track: reinvent2018_2020
   - override /vehicle: deepracer

@@ -4,7 +4,7 @@
 # Article hyperparameters: not given: the console defaults (batch 64, epochs 10, learning rate 0.0003, entropy 0.01, discount 0.999, 20 episodes per iteration).
 # racekit mapping (racekit_deepracer.importer): n_steps = 20 episodes x one lap at the middle of the speed range
 # at 15 Hz = 2660; no gradient clipping (max_grad_norm 1e9); Huber loss is not in SB3 (MSE kept). Budget: 3 h of
-# console training at 15 steps/s = 162000 steps. DeepRacer's camera is not simulated: racekit's LiDAR observation.
+# console training at 15 steps/s = 162000 steps. racekit's LiDAR observation (observation=deepracer_camera: DeepRacer's camera).
 defaults:
   - override /track: reinvent2018_2020
   - override /vehicle: deepracer

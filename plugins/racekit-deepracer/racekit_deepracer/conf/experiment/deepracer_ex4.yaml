@@ -4,7 +4,7 @@
 # Article hyperparameters: epochs 4, discount 0.88, Huber, 18 episodes per iteration, the rest default (batch 64, learning rate 0.0003, entropy 0.01).
 # racekit mapping (racekit_deepracer.importer): n_steps = 18 episodes x one lap at the middle of the speed range
 # at 15 Hz = 3096; no gradient clipping (max_grad_norm 1e9); Huber loss is not in SB3 (MSE kept). Budget: 1.67 h of
-# console training at 15 steps/s = 90000 steps. DeepRacer's camera is not simulated: racekit's LiDAR observation.
+# console training at 15 steps/s = 90000 steps. racekit's LiDAR observation (observation=deepracer_camera: DeepRacer's camera).
 defaults:
   - override /track: reinvent2018_2020
   - override /vehicle: deepracer

@@ -1,4 +1,4 @@
-# racekit's observation for DeepRacer-sized tracks (DeepRacer's camera is not simulated): heading error, speed,
+# racekit's observation for DeepRacer-sized tracks (DeepRacer's camera: observation=deepracer_camera): heading error, speed,
 # steering and wheel speed, 31 LiDAR rays over 270 degrees reaching 5 m, speed along the centre line.
 heading_error: {type: heading_error}
 speed: {type: speed}
