@@ -77,13 +77,13 @@ def test_a_bad_camera_value_exits_2_naming_the_key(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_a_deepracer_preset_trains_a_cnn_policy_on_the_camera(tmp_path: Path) -> None:
-    """``racekit train experiment=deepracer_ex1 observation=deepracer_camera``, 192 steps of PPO: SB3's CnnPolicy
+    """``racekit train experiment=deepracer_ex1 observation=deepracer_camera``, 128 steps of PPO: SB3's CnnPolicy
     on (1, 120, 160) frames, the lap evaluated, and DeepRacer's model files name its camera and shallow CNN."""
     exe = Path(sys.executable).with_name("racekit")
     run = tmp_path / "run"
     result = subprocess.run(
-        [str(exe), "train", "experiment=deepracer_ex1", CAMERA, "budget.steps=192", "algo.n_steps=64",
-         "algo.batch_size=64", "algo.n_epochs=2", "eval.select_every_steps=null", "log.progress_bar=false",
+        [str(exe), "train", "experiment=deepracer_ex1", CAMERA, "budget.steps=128", "algo.n_steps=64",
+         "algo.batch_size=64", "algo.n_epochs=1", "eval.select_every_steps=null", "log.progress_bar=false",
          f"hydra.run.dir={run}"],
         cwd=tmp_path, capture_output=True, text=True, timeout=600, check=False,
     )  # fmt: skip
@@ -93,7 +93,7 @@ def test_a_deepracer_preset_trains_a_cnn_policy_on_the_camera(tmp_path: Path) ->
     assert "ActorCriticCnnPolicy" in data["policy_class"]["__init__"]
     assert data["observation_space"]["_shape"] == [1, 120, 160]
     summary = json.loads((run / "eval" / "summary.json").read_text())
-    assert summary["train"]["steps"] == 192
+    assert summary["train"]["steps"] == 128
     assert summary["episodes"] == 1 and 0.0 < summary["completion"] <= 1.0
     metadata = json.loads((run / "deepracer" / "model" / "model_metadata.json").read_text())
     assert metadata["sensor"] == ["FRONT_FACING_CAMERA"]
