@@ -5,8 +5,8 @@
 # function, continuous steering -30..30 deg and speed 1-2 m/s (DeepRacer for Cloud's model_metadata_cont.json),
 # PPO with its hyperparameters.json (batch 64, 5 epochs, discount 0.99, entropy 0.01, lr 0.0003; Huber not in SB3).
 # n_steps = 20 episodes x one lap at 1.5 m/s at 15 Hz = 3540. Budget: 1 h of console training at 15 steps/s.
-# A crash (a corner of the car inside a box) ends the episode, as DeepRacer's does. DeepRacer's camera is not
-# simulated: racekit's LiDAR, which sees the boxes.
+# A crash (a corner of the car inside a box) ends the episode, as DeepRacer's does. The policy sees racekit's
+# LiDAR, which sees the boxes (observation=deepracer_camera: DeepRacer's camera, which sees them too).
 defaults:
   - override /track: reinvent2018
   - override /vehicle: deepracer
