@@ -178,21 +178,34 @@ def _parse_flags(flags: list[str]) -> Any:
 
 @contextlib.contextmanager
 def _process_state_kept() -> Iterator[None]:
-    """Undo what a Hydra app leaves behind in the calling process: ``sys.argv`` and the logging setup.
+    """Undo what a Hydra app leaves behind in the calling process: ``sys.argv`` and the logging setup, and keep the
+    caller's log handlers open through it.
 
     Hydra's ``--info`` adds a root handler bound to the ``sys.stdout`` of that moment and sets the root logger to
     DEBUG; a job adds its own handlers. In a process that goes on after ``main()`` (a test, a notebook), a later
     log record would be written through them: at DEBUG (numba logs every compilation) and, once that stdout is
     closed (a test's captured stream), as a "Logging error ... I/O operation on closed file" on stderr.
+
+    Hydra configures its logging with ``logging.config.dictConfig``, which first closes every handler of the
+    process (``logging._handlerList``), the caller's too. One of them closes more than itself: absl's handler
+    (absl comes with TensorBoard, which SB3's logger imports) closes the stream it was made with, the
+    ``sys.stderr`` of its import, unless that is still ``sys.stderr``. In a pytest worker that stream is pytest's
+    own capture file, and every later test on the worker failed in pytest's capture ("I/O operation on closed
+    file"). The handlers that exist before the app are hidden from that list while it runs and put back after.
     """
     root = logging.getLogger()
     argv, handlers, level = list(sys.argv), list(root.handlers), root.level
     disabled = {
         name: lg.disabled for name, lg in logging.Logger.manager.loggerDict.items() if isinstance(lg, logging.Logger)
     }
+    # The stdlib's list of weak references that dictConfig and logging.shutdown close: no public accessor exists.
+    live: list[Any] = logging._handlerList  # type: ignore[attr-defined]
+    callers = live[:]
+    live[:] = []
     try:
         yield
     finally:
+        live[:0] = [ref for ref in callers if ref not in live]  # still closed at exit (logging.shutdown)
         sys.argv = argv
         for handler in root.handlers:
             if handler not in handlers:

@@ -6,6 +6,7 @@ subprocess where it launches jobs); an unknown option is answered in racekit's o
 
 from __future__ import annotations
 
+import io
 import logging
 import sys
 from collections.abc import Callable
@@ -99,6 +100,21 @@ def test_a_hydra_flag_works_before_or_after_the_overrides(
     # The process goes on as it was: Hydra's --info binds a DEBUG root handler to this test's captured stdout, which
     # pytest closes after the test, and every later log record in the worker then failed on the closed file.
     assert (root.handlers, root.level, sys.argv) == (handlers, level, argv)
+
+
+def test_a_hydra_app_leaves_the_callers_log_handlers_open(capsys: pytest.CaptureFixture[str]) -> None:
+    # absl's handler (TensorBoard's, imported by SB3's logger) closes the stream it writes to when it is closed, and
+    # Hydra's logging setup closed every handler in the process: in a pytest worker that stream was pytest's own
+    # capture file, and every later test on the worker errored in pytest's capture.
+    from absl import logging as absl_logging  # the real handler class, as TensorBoard's import creates it
+
+    stream = io.StringIO()
+    handler = absl_logging.PythonHandler(stream)
+    assert main(["train", "--help"]) == 0
+    assert "== Configuration groups ==" in capsys.readouterr().out
+    assert not stream.closed
+    handler.close()  # the caller's to close
+    assert stream.closed
 
 
 @pytest.mark.parametrize("command", ["optimal", "tune", "evaluate", "baseline"])
