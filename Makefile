@@ -18,10 +18,10 @@ setup: $(BIN)/racekit
 train: setup
 	$(BIN)/racekit train $(ARGS)
 
-# JOBS=0 (the default and CI's): one process; JOBS=auto: every core (pytest-xdist; a worker's captured stdout is
-# still closed by some test under xdist, so it is not yet the default). loadgroup
-# keeps the tests that share one trained run (@pytest.mark.xdist_group) on one worker, so it is trained once.
-JOBS ?= 0
+# JOBS=2 (the default and CI's, a 2-core machine): two pytest-xdist workers; JOBS=auto: one per core; JOBS=0: one
+# process. loadgroup keeps the tests that share one trained run or one module's costly fixture
+# (@pytest.mark.xdist_group) on one worker, so it is built once.
+JOBS ?= 2
 test: setup
 	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup $(ARGS)
 
