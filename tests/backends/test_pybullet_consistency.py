@@ -31,6 +31,10 @@ KMH100 = 100.0 / 3.6
 SPEEDS = np.array([20.0, 35.0, 50.0])
 
 
+# One worker under pytest-xdist, so the module fixture (the two backends' runs) is built once.
+pytestmark = pytest.mark.xdist_group("pybullet_consistency")
+
+
 @pytest.fixture(scope="module")
 def runs() -> dict[str, dict[str, object]]:
     vehicle = load_spec(["vehicle=etk800"]).vehicle

@@ -27,6 +27,10 @@ def limit_cache(tmp_path: Path):
         os.environ["RACEKIT_CACHE"] = old
 
 
+# One worker under pytest-xdist, so the module fixture (the deepracer limit on reinvent2018) is built once.
+pytestmark = pytest.mark.xdist_group("baseline")
+
+
 @pytest.fixture(scope="module")
 def reinvent_deepracer_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A limit cache holding the T_ref entry (no mesh check) of deepracer on reinvent2018, solved once for the tests

@@ -21,6 +21,9 @@ from racekit.laptime.reference import reference_line
 from racekit.run.evaluation import summarize
 from racekit.tracks import Track
 
+# One worker under pytest-xdist, so the module fixture (the oval's limit) is built once.
+pytestmark = pytest.mark.xdist_group("laptime")
+
 
 @pytest.fixture(scope="module")
 def oval_spec():

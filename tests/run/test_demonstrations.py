@@ -18,6 +18,10 @@ from racekit.run.demo_hook import Demonstrations, demonstrations_for
 DEMO = ["experiment=racing", "demo=baseline", "demo.laps=1", "demo.flying_laps=1"]
 
 
+# One worker under pytest-xdist, so the module fixture (the baseline's demonstration laps) is built once.
+pytestmark = pytest.mark.xdist_group("demonstrations")
+
+
 @pytest.fixture(scope="module")
 def demos() -> Demonstrations:
     spec = load_spec(DEMO)

@@ -30,7 +30,8 @@ from racekit.tools.cli import main
 from racekit.tools.report import build_report
 from racekit.tracks import Track
 
-pytestmark = pytest.mark.slow
+# One worker under pytest-xdist, so the oval's limit (a module fixture) is read once.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("telemetry_laps")]
 
 
 @pytest.fixture(scope="module")

@@ -51,6 +51,10 @@ def _fresh_permissions() -> Iterator[None]:
     trust.reset()
 
 
+# One worker under pytest-xdist, so the module fixture (the trained run) is built once.
+pytestmark = pytest.mark.xdist_group("trust_models")
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """One tiny SAC run, trained through the command line (in this process)."""
