@@ -19,6 +19,7 @@ from racekit.laptime.limit import solve_limit
 from racekit.laptime.qss import lap_time, speed_profile
 from racekit.laptime.reference import reference_line
 from racekit.run.evaluation import summarize
+from racekit.tools.cli import main
 from racekit.tracks import Track
 
 # One worker under pytest-xdist, so the module fixture (the oval's limit) is built once.
@@ -139,7 +140,7 @@ def test_cache_key_changes_with_the_vehicle(oval_spec):
     assert cache.cache_key(track, oval_spec.vehicle, 2.5, 0.2) != cache.cache_key(track, other, 2.5, 0.2)
 
 
-def test_optimal_command_writes_json_csv_and_figure(racekit_cli, tmp_path, limit_cache):
+def test_optimal_command_writes_json_csv_and_figure(racekit_cli, tmp_path, limit_cache, capsys):
     out = tmp_path / "opt"
     env = {"RACEKIT_CACHE": str(limit_cache)}
     result = racekit_cli("optimal", "track=oval", "vehicle=etk800", f"out={out}", cwd=tmp_path, env=env)
@@ -152,8 +153,9 @@ def test_optimal_command_writes_json_csv_and_figure(racekit_cli, tmp_path, limit
         rows = list(csv.DictReader(handle))
     assert len(rows) > 100 and float(rows[0]["speed"]) > 0
     assert (out / "line.png").stat().st_size > 1000
-    bad = racekit_cli("optimal", "track=oval", "ds=abc", cwd=tmp_path, env=env)
-    assert bad.returncode == 2 and "ds=abc" in bad.stderr
+    # Bad input in this process, through the console script's entry point (a process start added seconds).
+    assert main(["optimal", "track=oval", "ds=abc"]) == 2
+    assert "ds=abc" in capsys.readouterr().err
 
 
 @pytest.mark.slow

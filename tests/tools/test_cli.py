@@ -171,24 +171,36 @@ def test_resume_of_a_finished_run_only_re_evaluates(
 
 
 @SHARED_RUN
-def test_evaluate_on_another_vehicle(tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path) -> None:
+def test_evaluate_on_another_vehicle(
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     run = copy_of_tiny_run(tiny_run, tmp_path)
     result = run_racekit("evaluate", str(run), "vehicle=bastion", "episodes=2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     out = run / "eval" / "vehicle=bastion_episodes=2"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["vehicle"] == "bastion" and summary["episodes"] == 2
-    bad = run_racekit("evaluate", str(run), "model=stage_9", cwd=tmp_path)
-    assert bad.returncode == 2 and "stage_9" in bad.stderr and "stage_0" in bad.stderr
-    # A model named by a path out of the run, and a gif= that is not a boolean: exit 2 before any lap, no traceback.
-    for arg, expected in (("model=../../x", "not a path"), ("gif=maybe", "not a boolean")):
-        bad = run_racekit("evaluate", str(run), arg, cwd=tmp_path)
-        assert bad.returncode == 2 and expected in bad.stderr and "Traceback" not in bad.stderr, bad.stderr
+    # Bad arguments, in this process through the console script's entry point (a process start each added seconds):
+    # a stage the run does not have, a model named by a path out of the run, a gif= that is not a boolean: exit 2
+    # before any lap, no traceback.
+    monkeypatch.chdir(tmp_path)
+    for arg, expected in (
+        ("model=stage_9", "stage_0"),
+        ("model=../../x", "not a path"),
+        ("gif=maybe", "not a boolean"),
+    ):
+        assert main(["evaluate", str(run), arg]) == 2, arg
+        err = capsys.readouterr().err
+        assert expected in err and arg.split("=")[1] in err and "Traceback" not in err, err
 
 
-def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
-    result = run_racekit("list", cwd=tmp_path)
-    assert result.returncode == 0
+def test_list_shows_options_sources_and_docs(capsys: pytest.CaptureFixture[str]) -> None:
+    # In this process through the console script's entry point: `racekit list` only prints.
+    assert main(["list"]) == 0
+    stdout = capsys.readouterr().out
     for group in (
         "backend",
         "track",
@@ -201,12 +213,13 @@ def test_list_shows_options_sources_and_docs(tmp_path: Path) -> None:
         "algo",
         "experiment",
     ):
-        assert f"{group}  (choose with {group}=NAME)" in result.stdout
-    assert "thesis_speed2  [racekit]" in result.stdout.replace("   ", "  ") or "thesis_speed2" in result.stdout
-    assert "[smooth]" in result.stdout  # the first-party plugin's option and terms
-    one = run_racekit("list", "curriculum", cwd=tmp_path)
-    assert "stages8" in one.stdout and "reward" not in one.stdout.split("\n")[0]
-    assert run_racekit("list", "nonsense", cwd=tmp_path).returncode == 2
+        assert f"{group}  (choose with {group}=NAME)" in stdout
+    assert "thesis_speed2  [racekit]" in stdout.replace("   ", "  ") or "thesis_speed2" in stdout
+    assert "[smooth]" in stdout  # the first-party plugin's option and terms
+    assert main(["list", "curriculum"]) == 0
+    one = capsys.readouterr().out
+    assert "stages8" in one and "reward" not in one.split("\n")[0]
+    assert main(["list", "nonsense"]) == 2
 
 
 @pytest.mark.parametrize(
@@ -272,19 +285,19 @@ def test_malformed_track_file_exits_2_naming_the_file(
     assert "Traceback" not in err
 
 
-def test_resume_of_something_that_is_not_a_run(tmp_path: Path) -> None:
-    result = run_racekit("train", f"resume={tmp_path}", cwd=tmp_path)
-    assert result.returncode == 2 and "not a racekit run directory" in result.stderr
+def test_resume_of_something_that_is_not_a_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["train", f"resume={tmp_path}"]) == 2
+    assert "not a racekit run directory" in capsys.readouterr().err
 
 
 @SHARED_RUN
 def test_corrupt_checkpoint_record_exits_2(
-    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     run = copy_of_tiny_run(tiny_run, tmp_path)
     (run / "models" / "progress.json").write_text("{not json")
-    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
-    assert result.returncode == 2 and "progress.json" in result.stderr
+    assert main(["train", f"resume={run}"]) == 2
+    assert "progress.json" in capsys.readouterr().err
 
 
 def test_batched_training_with_ppo_and_four_cars(tmp_path: Path) -> None:

@@ -15,6 +15,7 @@ from PIL import Image
 
 from racekit.run.evaluation import episode_rows, format_episodes
 from racekit.run.figures import tightest_section
+from racekit.tools.cli import main as cli_main
 from racekit.tools.report import _ratio, build_report, thesis_results
 from racekit.tracks.generator import oval_track
 from racekit.tracks.loaders import tum_circuit
@@ -71,7 +72,7 @@ def test_ratio_to_the_limit_is_read_from_the_summary() -> None:
 
 @SHARED_RUN
 def test_evaluate_tables_figures_and_report_of_one_run(
-    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path
+    tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     run = copy_of_tiny_run(tiny_run, tmp_path)  # 300 steps, two stages
     result = run_racekit(
@@ -102,8 +103,9 @@ def test_evaluate_tables_figures_and_report_of_one_run(
         with Image.open(out / "lap.gif") as gif:  # the first episode, one frame per step and the start
             assert gif.n_frames == summary["per_episode"][0]["steps"] + 1
     assert "ended by" in result.stdout and "—" in result.stdout
-    bad = run_racekit("evaluate", str(run), "zoom=1000:2000", cwd=tmp_path)  # the oval is 777 m long
-    assert bad.returncode == 2 and "zoom=1000:2000: the track is only 777 m long" in bad.stderr
+    # Bad input in this process, through the console script's entry point (a process start added seconds).
+    assert cli_main(["evaluate", str(run), "zoom=1000:2000"]) == 2  # the oval is 777 m long
+    assert "zoom=1000:2000: the track is only 777 m long" in capsys.readouterr().err
     # Figures of training per stage (the thesis's 5.1-5.7).
     assert (run / "figures" / "episode_reward_stage_0.png").exists()
     assert (run / "figures" / "episode_reward_stage_1.png").exists()
@@ -229,7 +231,11 @@ def test_report_shows_what_the_experiment_declares(tmp_path: Path) -> None:
     assert "## Per stage (the thesis's table 5)" in (runs["thesis"] / "report" / "report.md").read_text()
 
 
-def test_a_missing_reference_file_names_the_key_and_the_file(tmp_path: Path) -> None:
-    result = run_racekit("train", "+references=[thesis,no_such_results]", "budget.steps=1", cwd=tmp_path)
-    assert result.returncode == 2
-    assert "references[1]" in result.stderr and "racekit/data/no_such_results.yaml" in result.stderr
+def test_a_missing_reference_file_names_the_key_and_the_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # In this process, through the console script's entry point (a process start added seconds).
+    monkeypatch.chdir(tmp_path)
+    assert cli_main(["train", "+references=[thesis,no_such_results]", "budget.steps=1"]) == 2
+    err = capsys.readouterr().err
+    assert "references[1]" in err and "racekit/data/no_such_results.yaml" in err
