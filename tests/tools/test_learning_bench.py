@@ -35,15 +35,16 @@ def test_bench_learning_trains_each_seed_for_its_wall_budget_and_writes_curves(t
     out = tmp_path / "bench"
     args = [
         sys.executable, "-m", "racekit.tools.cli", "bench", "learning", "presets=racing", "seeds=2", "wall_s=6",
-        "every=100", "track=oval", f"out={out}", "algo.learning_starts=50",
+        "every=25", "track=oval", f"out={out}", "algo.learning_starts=50",
     ]  # fmt: skip
     done = subprocess.run(args, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout + done.stderr
     for seed in (0, 1):
         run = out / "runs" / "racing" / f"seed{seed}"
         summary = json.loads((run / "eval" / "summary.json").read_text())
-        # Stopped by the wall clock, far short of the preset's step budget, after several selection laps.
-        assert 100 < summary["train"]["steps"] < 20000
+        # Stopped by the wall clock, far short of the preset's step budget, after several selection laps (a
+        # selection lap every 25 steps: at least two even where a busy machine leaves the run ~100 steps in 6 s).
+        assert 50 < summary["train"]["steps"] < 20000
         with open(run / "logs" / "selection_laps.csv") as handle:
             rows = list(csv.DictReader(handle))
         assert len(rows) >= 2 and all(float(r["wall_s"]) <= 6.0 + 30.0 for r in rows)
