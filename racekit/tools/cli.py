@@ -467,7 +467,7 @@ def tune_command(args: list[str]) -> int:
     if show:  # the config every trial shares (the tune.* arguments are the study's, not the config's)
         return _show("tune", show, [[a for a in rest if not a.startswith("tune.")]])
     # tune.workers processes run the whole command line again (its trust= and --config-dir included).
-    return tune_main(rest, command_line=list(_command_line))
+    return tune_main(rest, command_line=list(_command_line), entry=main)
 
 
 def _split_options(args: list[str], keys: tuple[str, ...]) -> tuple[dict[str, str], list[str]]:

@@ -40,7 +40,7 @@ import re
 import socket
 import sys
 import traceback
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -477,35 +477,39 @@ def run_trials(study: Any, options: TuneOptions, budget: Any) -> None:
             study.tell(trial, value)
 
 
-def _worker_entry(command_line: list[str], slot: WorkerSlot) -> None:
-    """A ``tune.workers`` process: the user's command line again (its trust, config folders and plugins as in the
-    first process), running trials only."""
+def _worker_entry(entry: Callable[[list[str]], int], command_line: list[str], slot: WorkerSlot) -> None:
+    """A ``tune.workers`` process: the user's command line again through ``entry`` (racekit's ``main``; its trust,
+    config folders and plugins as in the first process), running trials only."""
     global _WORKER
     _WORKER = slot
-    from racekit.tools.cli import main as cli_main  # the same layer; imported here, cli imports this module lazily
-
-    sys.exit(cli_main(command_line))
+    sys.exit(entry(command_line))
 
 
-def _start_workers(workers: int, command_line: list[str], n_before: int, budget: Any) -> list[Any]:
+def _start_workers(
+    workers: int, entry: Callable[[list[str]], int], command_line: list[str], n_before: int, budget: Any
+) -> list[Any]:
     """Start worker processes 1 .. ``workers - 1`` (this process is worker 0)."""
     context = multiprocessing.get_context("spawn")  # not fork: torch's and numba's thread pools do not survive one
     started = []
     for index in range(1, workers):
         slot = WorkerSlot(index, n_before, budget, os.getpid())
-        process = context.Process(target=_worker_entry, args=(command_line, slot), name=f"tune-worker-{index}")
+        process = context.Process(target=_worker_entry, args=(entry, command_line, slot), name=f"tune-worker-{index}")
         process.start()
         started.append(process)
     return started
 
 
-def main(args: list[str], command_line: list[str] | None = None) -> int:
+def main(
+    args: list[str], command_line: list[str] | None = None, entry: Callable[[list[str]], int] | None = None
+) -> int:
     """``racekit tune``: run the trials the study still lacks, then write ``trials.csv`` and ``best.json``.
 
     Args:
         args: the ``tune.*`` arguments and the shared overrides.
         command_line: the whole ``racekit`` command line (``["tune", ...]``), which the ``tune.workers`` processes
-            run again; None runs every trial in this process.
+            run again through ``entry``; None (or no ``entry``) runs every trial in this process.
+        entry: racekit's command-line ``main`` (handed in by the CLI, which sits beside this module: a worker
+            process imports it by reference, so this module never imports the CLI).
     """
     # Imported on call, as in make_objective; without Optuna: exit 2 naming the extra.
     optuna = require("optuna", "tune", "racekit tune")
@@ -527,7 +531,7 @@ def main(args: list[str], command_line: list[str] | None = None) -> int:
         print(f"racekit tune: {released} trial(s) left running by a stopped process marked failed, queued again")
     done = finished(study)
     remaining = options.n_trials - done
-    workers = min(options.workers, max(remaining, 1)) if command_line is not None else 1
+    workers = min(options.workers, max(remaining, 1)) if command_line is not None and entry is not None else 1
     print(
         f"racekit tune: study '{options.study}' in {tune_dir}: {done} trial(s) done, {max(remaining, 0)} to run"
         + (f", {workers} at a time" if workers > 1 else "")
@@ -539,9 +543,9 @@ def main(args: list[str], command_line: list[str] | None = None) -> int:
     try:
         if remaining > 0:
             if workers > 1:
-                assert command_line is not None
+                assert command_line is not None and entry is not None
                 budget = multiprocessing.get_context("spawn").Value("i", remaining)
-                started = _start_workers(workers, command_line, len(study.trials), budget)
+                started = _start_workers(workers, entry, command_line, len(study.trials), budget)
             else:
                 budget = _Budget(remaining)
             run_trials(study, options, budget)
