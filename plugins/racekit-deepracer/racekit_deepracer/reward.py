@@ -26,7 +26,7 @@ import traceback
 from collections.abc import Callable
 from pathlib import Path
 from types import CodeType, FrameType
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -38,7 +38,7 @@ from racekit_deepracer.simtrace import SimTraceWriter, run_dir
 
 SAMPLES_DIR = Path(__file__).parent / "rewards"
 #: Shipped functions (file stems in ``rewards/``).
-SAMPLES = (
+SampleName = Literal[
     "ex1",
     "ex2",
     "ex3",
@@ -47,7 +47,8 @@ SAMPLES = (
     "stay_inside_borders",
     "prevent_zigzag",
     "object_avoidance",
-)
+]
+SAMPLES: tuple[str, ...] = get_args(SampleName)
 REWARD_LIMIT = 1e5
 
 
@@ -70,19 +71,7 @@ class DeepRacerRewardParams(TermParams):
     """
 
     file: str | None = None
-    sample: (
-        Literal[
-            "ex1",
-            "ex2",
-            "ex3",
-            "ex4",
-            "follow_centerline",
-            "stay_inside_borders",
-            "prevent_zigzag",
-            "object_avoidance",
-        ]
-        | None
-    ) = None
+    sample: SampleName | None = None
     when: Literal["no_failure", "failure", "always"] = "always"
     simtrace: bool = True
     episodes_per_iteration: int = Field(20, ge=1)
