@@ -14,6 +14,7 @@ defaults:
   - algo: sac
   - demo: none
   - objects: none
+  - track_set: none
   - _self_
   # after _self_: an experiment preset's values (name, n_envs, ...) override this file's defaults
   - experiment: racing_batched

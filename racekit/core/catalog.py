@@ -4,15 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
-from racekit.core.config import UnknownOptionError, config_dirs, project_conf
+from racekit.core.config import UnknownOptionError, config_roots
 from racekit.core.errors import ConfigError
 from racekit.core.extras import check_launcher
 from racekit.core.families import GROUPS, registries
-from racekit.core.plugins import load_plugins
 
 
 @dataclass(frozen=True)
@@ -32,16 +30,6 @@ def _first_comment(path: Path) -> str:
         if stripped and not stripped.startswith("#"):
             break
     return ""
-
-
-def config_roots() -> list[tuple[str, Path]]:
-    """(source, folder) of racekit's own config groups, the project's ``./conf`` and every plugin's."""
-    roots = [("racekit", Path(str(files("racekit") / "conf")))]
-    own = project_conf()
-    roots += [("project", own)] if own is not None else []
-    roots += [(p.name, p.conf_dir) for p in load_plugins() if p.conf_dir is not None]
-    roots += [("--config-dir", folder) for folder in config_dirs()]
-    return roots
 
 
 def options(group: str | None = None) -> list[Option]:

@@ -10,7 +10,9 @@ every Hydra flag works where Hydra users put it.
 from __future__ import annotations
 
 import importlib.util
+import re
 from collections.abc import Sequence
+from importlib.resources import files
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -155,7 +157,7 @@ def split_hydra_args(args: Sequence[str]) -> HydraArgs:
         if i < len(args):
             flags.append(args[i])
             i += 1
-    return HydraArgs(flags, overrides)
+    return HydraArgs(flags, expand_track_list(overrides))
 
 
 def missing_option_message(exc: Exception) -> str:
@@ -187,7 +189,79 @@ def to_container(cfg: DictConfig) -> dict[str, Any]:
         raise ConfigError(f"{key}: {message} (set it with {key}=VALUE)") from None
     assert isinstance(container, dict)
     container.pop("hydra", None)
-    return container  # type: ignore[return-value]
+    return resolve_track_set(container)  # type: ignore[arg-type]
+
+
+# ``track=[a,b,...]``: a list where the track group takes one option. Hydra would merge the options into one track
+# (the last one's circuit on the first one's keys), so racekit reads the list as a track set.
+_TRACK_LIST = re.compile(r"^track=\[(.*)\]$")
+
+
+def expand_track_list(overrides: Sequence[str]) -> list[str]:
+    """``track=[spielberg,budapest,file:PATH]`` as the track set it means (``track_set.tracks=[...]``).
+
+    Args:
+        overrides: Hydra overrides as the user gave them; every other override is kept as it is.
+    """
+    expanded = []
+    for override in overrides:
+        match = _TRACK_LIST.match(override)
+        if match is None:
+            expanded.append(override)
+        else:
+            expanded += [f"track_set.tracks=[{match.group(1)}]", "track_set.name=null"]
+    return expanded
+
+
+FILE_PREFIX = "file:"
+
+
+def config_roots() -> list[tuple[str, Path]]:
+    """(source, folder) of racekit's own config groups, the project's ``./conf`` and every plugin's."""
+    roots = [("racekit", Path(str(files("racekit") / "conf")))]
+    own = project_conf()
+    roots += [("project", own)] if own is not None else []
+    roots += [(p.name, p.conf_dir) for p in load_plugins() if p.conf_dir is not None]
+    roots += [("--config-dir", folder) for folder in config_dirs()]
+    return roots
+
+
+def resolve_track_set(container: dict[str, Any]) -> dict[str, Any]:
+    """Fill ``track_set.members`` with each named track's config section (its option's YAML, or a track file's).
+
+    Args:
+        container: a composed, resolved config; changed in place and returned.
+    """
+    track_set = container.get("track_set")
+    if not isinstance(track_set, dict) or not track_set.get("tracks"):
+        return container
+    names = track_set["tracks"]
+    if not isinstance(names, list) or not all(isinstance(n, str) and n for n in names):
+        raise ConfigError(f"track_set.tracks: expected a list of track names or file:PATH (got {names!r})")
+    found: dict[str, Path] = {}
+    for _, root in config_roots():  # the first of a name wins, as in Hydra
+        for path in sorted((root / "track").glob("*.yaml")):
+            found.setdefault(path.stem, path)
+    problems: list[str] = []
+    members: list[Any] = []
+    for i, name in enumerate(names):
+        if names.index(name) != i:
+            problems.append(f"track_set.tracks[{i}]: '{name}' is listed twice (each track once; draw= weights them)")
+        elif name.startswith(FILE_PREFIX):
+            file_track = OmegaConf.to_container(OmegaConf.load(found["file"]))
+            assert isinstance(file_track, dict)
+            members.append({**file_track, "path": name[len(FILE_PREFIX) :]})
+        elif name in found:
+            members.append(OmegaConf.to_container(OmegaConf.load(found[name])))
+        else:
+            problems.append(
+                f"track_set.tracks[{i}]: unknown track option '{name}' (a track option, racekit list track, or "
+                f"file:PATH)"
+            )
+    if problems:
+        raise ConfigError("invalid config:\n" + "\n".join(problems))
+    track_set["members"] = members
+    return container
 
 
 def compose(overrides: Sequence[str] = ()) -> DictConfig:
@@ -201,7 +275,7 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     GlobalHydra.instance().clear()
     try:
         with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-            cfg = hydra_compose(config_name=PRIMARY, overrides=list(overrides), return_hydra_config=True)
+            cfg = hydra_compose(config_name=PRIMARY, overrides=expand_track_list(overrides), return_hydra_config=True)
     except MissingConfigException as exc:
         raise UnknownOptionError(missing_option_message(exc)) from None
     except (HydraException, OmegaConfBaseException) as exc:

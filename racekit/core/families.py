@@ -55,12 +55,13 @@ FAMILIES: tuple[Family, ...] = (
 )
 
 # Every config group ``racekit list`` shows, in the order a reader meets them: the families, then the groups of
-# plain settings (curriculum, demo, objects) and of presets (experiment).
+# plain settings (curriculum, demo, objects, track_set) and of presets (experiment).
 GROUPS: tuple[str, ...] = (
     *(f.group for f in FAMILIES[:-1]),
     "curriculum",
     "demo",
     "objects",
+    "track_set",
     FAMILIES[-1].group,
     "experiment",
 )

@@ -237,6 +237,32 @@ class Component(BaseModel):
     params: Any
 
 
+class TrackSet(Section):
+    """Several tracks for one run: each car drives its own, and draws its next one when an episode ends.
+
+    Args:
+        name: the named set (``track_set=NAME``, ``racekit list track_set``); None for a list given on the command
+            line as ``track=[spielberg,budapest,file:PATH]``.
+        tracks: the set's tracks as the user named them: ``track`` options, or ``file:PATH`` for a track file.
+            Empty: the run drives ``track`` alone (the default).
+        draw: how a car that ends an episode picks its next track: ``uniform``; ``length``, weighted by lap length
+            (every metre of the set equally often); ``hardness``, weighted by how badly the policy does there.
+        members: the tracks as validated components, in the order of ``tracks``. racekit fills it from the track
+            options (:func:`racekit.core.config.resolve_track_set`); the first member is also ``track``.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    name: str | None = None
+    tracks: tuple[str, ...] = ()
+    draw: Literal["uniform", "length", "hardness"] = "uniform"
+    members: tuple[Component, ...] = ()
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the run drives a set rather than one track."""
+        return bool(self.members)
+
+
 class ExperimentSpec(Section):
     """The validated experiment. Built by :func:`validate_config`, read by the env and the runner.
 
@@ -262,6 +288,7 @@ class ExperimentSpec(Section):
     threads: ThreadSettings = ThreadSettings()
     demo: DemoSettings = DemoSettings()
     objects: ObjectsSettings = ObjectsSettings()
+    track_set: TrackSet = TrackSet()
     backend: Component
     track: Component
     vehicle: Any
@@ -288,6 +315,7 @@ _STRUCTURAL = {
     "threads",
     "demo",
     "objects",
+    "track_set",
 }
 
 
@@ -323,6 +351,16 @@ def _check_references(raw: Any, errors: list[str]) -> None:
                 errors.append(f"references[{i}]: {exc}")
 
 
+def _track_set(raw: Mapping[str, Any], registry: Any, errors: list[str]) -> dict[str, Any]:
+    """``track_set`` with its members validated as track components, each error named by its place in the set."""
+    names = list(raw.get("tracks") or [])
+    members = [
+        _component(member, registry, f"track_set.tracks[{i}] ({names[i] if i < len(names) else '?'})", errors)
+        for i, member in enumerate(raw["members"])
+    ]
+    return {**raw, "members": tuple(m for m in members if m is not None)}
+
+
 def validate_config(cfg: Mapping[str, Any]) -> ExperimentSpec:
     """Validate a composed, resolved config (a plain mapping); raise one :class:`ConfigError` listing every problem."""
     single = {f.group: families.registry(f.group) for f in FAMILIES if f.shape == "one"}
@@ -336,11 +374,15 @@ def validate_config(cfg: Mapping[str, Any]) -> ExperimentSpec:
     values: dict[str, Any] = {}
     for key in _STRUCTURAL & set(cfg):
         values[key] = cfg[key]
+    if isinstance(cfg.get("track_set"), Mapping) and cfg["track_set"].get("members"):
+        values["track_set"] = _track_set(cfg["track_set"], single["track"], errors)
     for key, registry in single.items():
         if key not in cfg:
             errors.append(f"{key}: missing section (choose an option with {key}=NAME)")
             continue
         values[key] = _component(cfg[key], registry, key, errors)
+    if isinstance(values.get("track_set"), Mapping) and values["track_set"].get("members"):
+        values["track"] = values["track_set"]["members"][0]  # a set's first track is the run's track
     for key, registry in mapped.items():
         section = cfg.get(key)
         if isinstance(section, Mapping) and isinstance(section.get("type"), str):

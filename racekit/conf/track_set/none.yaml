@@ -1,0 +1,4 @@
+# One track: the run drives `track` alone. A set: track_set=NAME, or track=[spielberg,budapest,file:PATH].
+name: null
+tracks: []
+draw: uniform
