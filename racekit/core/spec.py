@@ -298,6 +298,18 @@ class ExperimentSpec(Section):
     termination: dict[str, Component]
     algo: Component
 
+    def per_track(self) -> list[tuple[str, ExperimentSpec]]:
+        """(name, spec) of every track the run drives, each spec on that track alone (no set): the set's members in
+        order, or the run's one track (named by its ``track`` type). What a limit, a start plan or an evaluation lap
+        is computed from."""
+        if not self.track_set.enabled:
+            return [(self.track.type, self)]
+        alone = TrackSet()
+        return [
+            (name, self.model_copy(update={"track": member, "track_set": alone}))
+            for name, member in zip(self.track_set.tracks, self.track_set.members, strict=True)
+        ]
+
 
 _STRUCTURAL = {
     "name",

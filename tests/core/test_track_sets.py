@@ -48,3 +48,13 @@ def test_the_command_line_list_becomes_the_set_override() -> None:
     assert expand_track_list(["track=[a,b]", "seed=1"]) == ["track_set.tracks=[a,b]", "track_set.name=null", "seed=1"]
     assert split_hydra_args(["track=[a,b]", "--cfg", "job"]).overrides[0] == "track_set.tracks=[a,b]"
     assert expand_track_list(["track=spielberg"]) == ["track=spielberg"]
+
+
+def test_each_member_has_a_spec_of_its_own() -> None:
+    spec = load_spec([*BASE, "track=[spielberg,oval]", "seed=7"])
+    (first, alone), (second, oval) = spec.per_track()
+    assert (first, second) == ("spielberg", "oval")
+    assert alone.track.params.circuit == "Spielberg" and not alone.track_set.enabled
+    assert oval.track.type == "oval" and oval.seed == 7
+    single = load_spec(BASE)
+    assert single.per_track() == [("oval", single)]
