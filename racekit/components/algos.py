@@ -35,12 +35,15 @@ class PolicyKwargs(Params):
         net_arch: hidden layer sizes (shared shape for actor and critic), e.g. ``[256, 256]``; each 1-65536 units
             (``[]``: no hidden layer, a linear policy).
         activation: relu, tanh, elu or leaky_relu.
+        cnn: the image feature extractor of ``CnnPolicy`` (a camera's observation): ``nature``, SB3's NatureCNN,
+            or ``compact``, ~20x cheaper (:mod:`racekit.components.cnn`); None: SB3's default (NatureCNN).
     """
 
     # A layer of zero (or fewer) units cuts the network; more than 65536 units (a 16 GiB weight matrix between two
     # such layers) is a typo.
     net_arch: list[Annotated[int, Field(ge=1, le=65536)]] | None = None
     activation: Literal["relu", "tanh", "elu", "leaky_relu"] | None = None
+    cnn: Literal["nature", "compact"] | None = None
 
     def to_sb3(self) -> dict[str, Any]:
         kwargs: dict[str, Any] = {}
@@ -50,6 +53,10 @@ class PolicyKwargs(Params):
             import torch  # on call: building a policy is the first thing that needs torch
 
             kwargs["activation_fn"] = getattr(torch.nn, ACTIVATIONS[self.activation])
+        if self.cnn is not None:
+            from racekit.components.cnn import EXTRACTORS  # on call: torch and SB3
+
+            kwargs["features_extractor_class"] = EXTRACTORS[self.cnn]
         return kwargs
 
 

@@ -190,6 +190,11 @@ def make_model(
         kwargs["replay_buffer_class"] = NStepDemoReplayBuffer if n_step else DemoReplayBuffer
         kwargs["replay_buffer_kwargs"] = {**n_step, "demonstrations": demos, "share": spec.demo.share}
     policy = policy_for(spec.algo.params.policy, env.observation_space)
+    if policy != "CnnPolicy" and spec.algo.params.policy_kwargs.cnn is not None:
+        raise ConfigError(
+            f"algo.policy_kwargs.cnn={spec.algo.params.policy_kwargs.cnn}: a CNN reads a camera's image; this "
+            "observation is a vector (drop the key, or use observation=deepracer_camera)"
+        )
     return entry.cls(policy, env, seed=spec.seed, device=spec.device, **kwargs)
 
 

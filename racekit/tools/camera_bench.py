@@ -1,9 +1,10 @@
 """``racekit bench camera``: the front camera's render rate and one car training on it, beside DeepRacer's 15 Hz.
 
 DeepRacer's simulator steps its car in real time, 15 frames a second; racekit's figure is how many times faster one
-car trains on one core: env steps/s of PPO with SB3's CnnPolicy on ``observation=deepracer_camera`` (the rollouts
-and the updates together) over 15. Measured in the same run, for scale: the renderer alone, the env stepping
-without learning, and the same env with the DeepRacer preset's LiDAR observation.
+car trains on one core: env steps/s of PPO on ``experiment=deepracer_camera`` (the camera, the compact CNN, 3
+epochs; the rollouts and the updates together) over 15. Measured in the same run, for scale: the renderer alone, the
+env stepping without learning, the same env with the LiDAR observation of ``experiment=deepracer_ex1``, and SB3's
+NatureCNN with DeepRacer's 10 epochs (``experiment=deepracer_ex1 observation=deepracer_camera``).
 """
 
 from __future__ import annotations
@@ -22,8 +23,10 @@ from racekit.envs import RaceEnv, RaceVecEnv
 
 #: DeepRacer's simulator: one car, real time at its 15 Hz control rate.
 DEEPRACER_STEPS_PER_S = 15.0
-PRESET = ["experiment=deepracer_ex1"]
-CAMERA = "observation=deepracer_camera"
+PRESET = ["experiment=deepracer_camera"]
+LIDAR = ["experiment=deepracer_ex1"]
+#: The camera under SB3's default CNN and DeepRacer's default epochs, the reference the preset is compared with.
+NATURE = [*LIDAR, "observation=deepracer_camera"]
 
 
 def _per_s(fn: Any, count: int, seconds: float, warmup: int = 5) -> tuple[float, float]:
@@ -93,7 +96,7 @@ def run(seconds: float = 3.0, train_steps: int = 1024, extra: tuple[str, ...] = 
 
     torch.set_num_threads(1)
     numba.set_num_threads(1)  # one core, the issue's measure
-    camera = [*PRESET, CAMERA, *extra]
+    camera = [*PRESET, *extra]
     try:
         spec = load_spec(camera)
     except ConfigError as exc:
@@ -110,7 +113,7 @@ def run(seconds: float = 3.0, train_steps: int = 1024, extra: tuple[str, ...] = 
     many_ctx = many._subset_context(np.arange(16))
     results["render_frames_per_s_16"] = _per_s(lambda: many._image.fn(many_ctx), 16, seconds)  # type: ignore[union-attr]
     results["env_steps_per_s_camera"] = _env_rate(camera, seconds)
-    results["env_steps_per_s_lidar"] = _env_rate([*PRESET, *extra], seconds)
+    results["env_steps_per_s_lidar"] = _env_rate([*LIDAR, *extra], seconds)
     # Whole PPO iterations at the preset's epochs and minibatch: the learning cost per env step does not depend on
     # the rollout length, so a shorter rollout measures the same rate sooner.
     n_steps = max(train_steps // 2, spec.algo.params.batch_size)  # type: ignore[union-attr]
@@ -120,6 +123,9 @@ def run(seconds: float = 3.0, train_steps: int = 1024, extra: tuple[str, ...] = 
         "n_epochs": ppo.algo.params.n_epochs,  # type: ignore[union-attr]
     }  # fmt: skip
     results["train_steps_per_s"] = _train_rates(ppo, RaceVecEnv(ppo, 1, seed=0), train_steps)
+    nature = load_spec([*NATURE, *extra, f"algo.n_steps={n_steps}"])
+    results["train_nature"] = {"n_epochs": nature.algo.params.n_epochs}  # type: ignore[union-attr]
+    results["train_steps_per_s_nature"] = _train_rates(nature, RaceVecEnv(nature, 1, seed=0), train_steps // 2)
     results["x_deepracer_real_time"] = results["train_steps_per_s"][1] / DEEPRACER_STEPS_PER_S
     results["load_average"] = list(os.getloadavg())
     results["cores"] = os.cpu_count()
@@ -134,7 +140,11 @@ def format_results(r: dict[str, Any]) -> str:
         ("render, 16 cars in one call (frames/s)", r["render_frames_per_s_16"]),
         ("env steps/s, 1 car, camera (no learning)", r["env_steps_per_s_camera"]),
         ("env steps/s, 1 car, the preset's LiDAR (no learning)", r["env_steps_per_s_lidar"]),
-        (f"training steps/s, 1 car, {t['algo']} CnnPolicy, {t['n_epochs']} epochs", r["train_steps_per_s"]),
+        (f"training steps/s, 1 car, {t['algo']}, compact CNN, {t['n_epochs']} epochs", r["train_steps_per_s"]),
+        (
+            f"training steps/s, 1 car, {t['algo']}, NatureCNN, {r['train_nature']['n_epochs']} epochs",
+            r["train_steps_per_s_nature"],
+        ),
     ]
     lines = [
         f"camera {' x '.join(map(str, r['frame']))} ({' '.join(r['overrides'])}), torch and numba 1 thread",

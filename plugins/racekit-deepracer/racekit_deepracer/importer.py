@@ -187,6 +187,47 @@ def action_overrides(metadata: dict[str, Any], path: Path) -> tuple[list[str], f
     return ["action=deepracer_discrete", f"action.actions=[{listed}]"], min(speeds), max(speeds)
 
 
+#: DeepRacer's sensor names for its cameras ("observation" is the 2019 console's name for the front camera).
+CAMERAS = ("FRONT_FACING_CAMERA", "STEREO_CAMERAS", "observation")
+LIDARS = ("LIDAR", "SECTOR_LIDAR", "DISCRETIZED_SECTOR_LIDAR")
+
+
+def sensor_overrides(metadata: dict[str, Any]) -> tuple[list[str], list[str]]:
+    """The observation for a model's ``sensor`` list and ``neural_network``, and what differs from DeepRacer.
+
+    A camera in the list gives DeepRacer's front camera (``observation=deepracer_camera``) under SB3's CnnPolicy,
+    whose NatureCNN has the three convolutions of DeepRacer's shallow CNN; LiDAR alone gives racekit's LiDAR
+    observation (``observation=deepracer``, the base's). An ``observation=`` on the command line overrides both.
+
+    Args:
+        metadata: ``model_metadata.json`` after :func:`lenient_metadata` (it has a ``sensor`` list).
+    """
+    sensors = [str(s) for s in metadata.get("sensor", [])]
+    network = str(metadata.get("neural_network", "DEEP_CONVOLUTIONAL_NETWORK_SHALLOW"))
+    if not any(s in CAMERAS for s in sensors):
+        return [], [
+            f"sensor {sensors}: racekit's LiDAR and car state (observation=deepracer; DeepRacer's {network} has no "
+            "counterpart: SB3's MlpPolicy on the vector)"
+        ]
+    notes = [
+        f"sensor {sensors}: DeepRacer's front camera (observation=deepracer_camera, 160 x 120 grayscale, "
+        "docs/camera.md) rendered from the track's geometry: no Gazebo scenery"
+    ]
+    if "STEREO_CAMERAS" in sensors:
+        notes.append("STEREO_CAMERAS: one front camera (racekit renders no stereo pair)")
+    if any(s in LIDARS for s in sensors):
+        notes.append("LIDAR beside a camera: the camera alone (racekit's camera is the whole observation)")
+    if network == "DEEP_CONVOLUTIONAL_NETWORK_SHALLOW":
+        notes.append(f"neural_network {network}: SB3's NatureCNN, the same three convolutions")
+    else:
+        notes.append(f"neural_network {network}: SB3's NatureCNN (three convolutions; DeepRacer's has more layers)")
+    notes.append(
+        "training on the camera with NatureCNN runs at ~2.5x DeepRacer's real time on one core; "
+        "algo.policy_kwargs.cnn=compact algo.n_epochs=3 (experiment=deepracer_camera) at ~15-20x"
+    )
+    return ["observation=deepracer_camera"], notes
+
+
 def overrides_from_files(
     metadata_path: Path | None, hyper_path: Path | None, track_length_m: float = 17.709
 ) -> Imported:
@@ -216,15 +257,9 @@ def overrides_from_files(
         assert metadata_path is not None
         actions, speed_low, speed_high = action_overrides(metadata, metadata_path)
         result.overrides += actions
-        notes.append(
-            f"sensor {metadata.get('sensor', ['FRONT_FACING_CAMERA'])}: DeepRacer's camera is not simulated; the "
-            "policy sees racekit's observation (observation=deepracer: LiDAR and car state)"
-        )
-        if "neural_network" in metadata:
-            notes.append(
-                f"neural_network {metadata['neural_network']}: a CNN on camera frames; racekit uses SB3's MlpPolicy "
-                "on its vector observation"
-            )
+        observation, sensor_notes = sensor_overrides(metadata)
+        result.overrides += observation
+        notes += sensor_notes
         if str(metadata.get("version", "5")) < "3":
             notes.append(f"version {metadata['version']}: racekit's car has the version >= 3 wheel radius (0.035 m)")
     algorithm = metadata.get("training_algorithm", "clipped_ppo")

@@ -122,3 +122,23 @@ def test_the_camera_sees_the_simulator_s_obstacles() -> None:
     # / 1.5 = 46-80 of 160 (the focal length is 126.2 px).
     assert width // 4 < cols.min() and cols.max() <= width // 2
     assert rows.min() < 26  # above the horizon row: the box (0.25 m) is taller than the camera (0.126 m)
+
+
+@pytest.mark.slow
+def test_the_camera_preset_trains_the_compact_cnn_at_three_epochs(tmp_path: Path) -> None:
+    """``experiment=deepracer_camera``: PPO's CnnPolicy with racekit's compact extractor and 3 epochs, trained for
+    128 real steps, its lap evaluated."""
+    from stable_baselines3 import PPO
+
+    from racekit.components.cnn import CompactCNN
+    from racekit.core.config import load_spec
+    from racekit.run.runner import train
+
+    spec = load_spec(["experiment=deepracer_camera", "budget.steps=128", "algo.n_steps=64", "algo.batch_size=64",
+                      "eval.select_every_steps=null", "log.progress_bar=false", "log.tensorboard=false"])  # fmt: skip
+    assert spec.algo.params.n_epochs == 3
+    summary = train(spec, tmp_path / "run")
+    assert summary["train"]["steps"] == 128 and 0.0 < summary["completion"] <= 1.0
+    model = PPO.load(tmp_path / "run" / "models" / "final.zip", device="cpu")
+    assert isinstance(model.policy.features_extractor, CompactCNN)
+    assert model.observation_space.shape == (1, 120, 160)

@@ -79,7 +79,8 @@ def test_import_maps_metadata_and_hyperparameters_and_says_what_differs(tmp_path
     assert {"algo=ppo", "algo.learning_rate=0.0005", "algo.gamma=0.95", "algo.n_epochs=6", "algo.batch_size=128",
             "algo.n_steps=1184", "action=deepracer_discrete"} <= set(o)  # fmt: skip
     notes = "\n".join(imported.notes)
-    for expected in ("camera is not simulated", "huber", "e-greedy", "n_steps = 4 episodes x 296 steps"):
+    assert "observation=deepracer_camera" in o
+    for expected in ("NatureCNN, the same three convolutions", "huber", "e-greedy", "n_steps = 4 episodes x 296 steps"):
         assert expected in notes
     spec = load_spec([*DEEPRACER, "track=reinvent2018", "reward=deepracer_ex2", *o])
     assert spec.action.type == "deepracer_discrete" and len(spec.action.params.actions) == 3
@@ -217,3 +218,16 @@ def test_2019_model_metadata_imports_with_deepracer_s_clipping_and_defaults(tmp_
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeepRacerImportWarning)
         overrides_from_files(tmp_path / "m.json", None, 17.709)
+
+
+@pytest.mark.parametrize(
+    ("sensor", "observation", "said"),
+    [(["LIDAR"], [], "racekit's LiDAR"), (["FRONT_FACING_CAMERA", "LIDAR"], ["observation=deepracer_camera"],
+      "the camera alone"), (["STEREO_CAMERAS"], ["observation=deepracer_camera"], "no stereo pair")],
+)  # fmt: skip
+def test_the_sensor_list_picks_the_observation(sensor: list[str], observation: list[str], said: str) -> None:
+    from racekit_deepracer.importer import sensor_overrides
+
+    overrides, notes = sensor_overrides({"sensor": sensor, "neural_network": "DEEP_CONVOLUTIONAL_NETWORK_SHALLOW"})
+    assert overrides == observation
+    assert any(said in note for note in notes), notes

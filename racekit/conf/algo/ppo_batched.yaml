@@ -13,4 +13,4 @@ ent_coef: 0.0
 vf_coef: 0.5
 max_grad_norm: 0.5
 normalize_advantage: true
-policy_kwargs: {net_arch: [64, 64], activation: tanh}
+policy_kwargs: {net_arch: [64, 64], activation: tanh, cnn: null}

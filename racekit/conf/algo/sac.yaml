@@ -14,4 +14,4 @@ ent_coef: auto
 target_entropy: auto
 target_update_interval: 1
 use_sde: false
-policy_kwargs: {net_arch: [256, 256], activation: relu}
+policy_kwargs: {net_arch: [256, 256], activation: relu, cnn: null}

@@ -17,4 +17,4 @@ ent_coef: auto
 target_entropy: auto
 target_update_interval: 1
 use_sde: false
-policy_kwargs: {net_arch: [128, 128], activation: relu}
+policy_kwargs: {net_arch: [128, 128], activation: relu, cnn: null}

@@ -14,4 +14,4 @@ policy_delay: 2
 target_policy_noise: 0.2
 target_noise_clip: 0.5
 action_noise_std: 0.1
-policy_kwargs: {net_arch: [400, 300], activation: relu}
+policy_kwargs: {net_arch: [400, 300], activation: relu, cnn: null}
