@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
 from racekit.components import fused as fz
 from racekit.components.context import StepContext, World
+from racekit.core.errors import ConfigError
 from racekit.core.registry import Params, Registry
 from racekit.sensors.camera import Camera, CameraModel, TrackTexture
 from racekit.sensors.lidar import LidarGrid, cast_objects, cast_rays
@@ -196,6 +197,9 @@ class LidarParams(Scaled):
         scale_m: with ``normalize``, the distance that reads 1.0, m. Default (None): four road widths, so the
             rays that matter (to the edges beside and ahead) read 0.1-1 whatever the track's scale; dividing by a
             500 m range would squeeze them into 0.01.
+        source: ``geometry``: rays cast against the track's edges (and the objects) from the car's pose, on every
+            backend; ``backend``: the backend's own LiDAR sensor (``backend=beamng``: BeamNG's ``Lidar``, which
+            sees whatever the level holds; docs/beamng.md), binned into the same rays.
     """
 
     rays: int = Field(31, ge=1, le=4096)
@@ -203,6 +207,7 @@ class LidarParams(Scaled):
     range_m: float = Field(500.0, gt=0.0)
     noise_std_m: float = Field(0.0, ge=0.0)
     scale_m: float | None = Field(None, gt=0.0)
+    source: Literal["geometry", "backend"] = "geometry"
 
 
 @OBSERVATIONS.register("lidar", LidarParams)
@@ -222,20 +227,37 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
     k = 1.0 / (params.scale_m or 4.0 * width) if params.normalize else 1.0
 
     objects = world.objects
+    sensor = _backend_lidar(params, world, angles) if params.source == "backend" else None
 
     def fn(ctx: StepContext) -> np.ndarray:
-        a = ctx.after
-        dist = cast_rays(grid, a.x, a.y, a.yaw, angles, params.range_m)
-        if objects is not None:  # each car sees its own world's objects as they stand after the step
-            rows = objects.packed if ctx.cars is None else objects.packed[ctx.cars]
-            cast_objects(a.x, a.y, a.yaw, angles, rows, params.range_m, dist)
+        if sensor is not None:  # the sensor sees whatever stands in its world
+            dist = sensor(ctx.cars)
+        else:
+            a = ctx.after
+            dist = cast_rays(grid, a.x, a.y, a.yaw, angles, params.range_m)
+            if objects is not None:  # each car sees its own world's objects as they stand after the step
+                rows = objects.packed if ctx.cars is None else objects.packed[ctx.cars]
+                cast_objects(a.x, a.y, a.yaw, angles, rows, params.range_m, dist)
         if params.noise_std_m > 0.0:
             dist = np.clip(dist + ctx.rng.normal(0.0, params.noise_std_m, dist.shape), 0.0, params.range_m)
         return dist * k
 
     # Noise is drawn from the env's numpy generator, which a compiled kernel cannot share: noisy LiDARs run fn.
-    fused = fz.FusedLidar(grid, angles, params.range_m, k) if params.noise_std_m == 0.0 else None
+    fused = fz.FusedLidar(grid, angles, params.range_m, k) if params.noise_std_m == 0.0 and sensor is None else None
     return ObservationComponent(np.zeros(params.rays), np.full(params.rays, params.range_m * k), fn, fused)
+
+
+def _backend_lidar(params: LidarParams, world: World, angles: np.ndarray) -> Callable[[Any], np.ndarray]:
+    """The backend's own LiDAR for ``observation.lidar.source=backend``, or a :class:`ConfigError` naming the key."""
+    backend = world.shared.get("backend")
+    own = getattr(backend, "own_lidar", None)
+    if own is None:
+        kind = type(backend).__name__ if backend is not None else "this env's"
+        raise ConfigError(
+            f"observation.lidar.source=backend: the {kind} backend has no LiDAR sensor of its own (backend=beamng "
+            "has: BeamNG's Lidar); use observation.lidar.source=geometry"
+        )
+    return own(params.fov_deg, params.range_m, angles, 1.0 / world.dt)  # type: ignore[no-any-return]
 
 
 class TrackAheadParams(Scaled):

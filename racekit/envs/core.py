@@ -128,6 +128,7 @@ class RaceCore:
         self.backend: Backend = BACKENDS.get(spec.backend.type).factory(
             spec.backend.params, self.track, self.vehicle, n
         )
+        self.world.shared["backend"] = self.backend  # for components that read a backend's own sensor
         # A backend that tests contact in its own integration loop (simple2d) reads the objects in place; for the
         # others the env tests the pose after each step.
         self._contact_in_backend = False

@@ -18,6 +18,7 @@ import atexit
 import contextlib
 import itertools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,7 @@ from racekit.backends.beamng.connection import (
     translated,
 )
 from racekit.backends.beamng.geometry import spawn_pose
+from racekit.backends.beamng.lidar import MOUNT_HEIGHT_M, lidar_arguments, rays_from_point_cloud
 from racekit.backends.beamng.mapping import Reading, inputs, reading
 from racekit.backends.beamng.params import BeamNGParams
 from racekit.core.errors import ConfigError
@@ -119,6 +121,7 @@ class BeamNGBackend:
         self._last: list[Reading | None] = [None] * n
         self._sim = _simulator(params)
         self._closed = False
+        self._bngpy = bngpy
         sim = self._sim
         check_install(sim.bng, params, self.built.model, vehicle.name)
         with translated(params, "making the scenario"):
@@ -210,6 +213,44 @@ class BeamNGBackend:
                 car.control(steering=cmd.steering, throttle=cmd.throttle, brake=cmd.brake)
         self._step(steps)
         self._poll(np.arange(self.n))
+
+    def own_lidar(
+        self, fov_deg: float, range_m: float, angles: np.ndarray, action_hz: float
+    ) -> Callable[[np.ndarray | None], np.ndarray]:
+        """BeamNG's ``Lidar`` sensor on every car, read as racekit's rays (``observation.lidar.source=backend``).
+
+        Args:
+            fov_deg: the observation's field of view, degrees.
+            range_m: its range, m.
+            angles: ``(R,)`` its ray bearings relative to the heading, rad.
+            action_hz: the env's action rate (the sensor updates at least this often).
+
+        Returns:
+            A function of the cars to read (None: all) giving their ``(len(cars), R)`` distances, m, from the
+            sensors' latest point clouds and the cars' poses after the step (:mod:`racekit.backends.beamng.lidar`).
+        """
+        self._activate()
+        kwargs = lidar_arguments(fov_deg, range_m, angles.size, action_hz)
+        with translated(self.params, "attaching BeamNG's LiDAR"):
+            sensors = [
+                self._bngpy.sensors.Lidar(f"racekit_lidar_{i}", self._sim.bng, car, **kwargs)
+                for i, car in enumerate(self.cars)
+            ]
+        origin = np.asarray(self.params.origin, dtype=np.float64)
+
+        def read(cars: np.ndarray | None) -> np.ndarray:
+            idx = np.arange(self.n) if cars is None else np.asarray(cars)
+            st, out = self.state, np.empty((idx.size, angles.size))
+            for k, i in enumerate(idx):
+                data = call(self.params, "polling BeamNG's LiDAR", sensors[i].poll)
+                cloud = np.asarray(data.get("pointCloud", ()), dtype=np.float64).reshape(-1, 3) - origin
+                # The sensor's place from the pose just polled: the roof mount above the reference point (the
+                # car's pitch and roll move it by centimetres, within the height slice).
+                sensor = (float(st.x[i]), float(st.y[i]), float(st.z[i] + self.built.z_shift + MOUNT_HEIGHT_M))
+                out[k] = rays_from_point_cloud(cloud, sensor, float(st.yaw[i]), angles, range_m)
+            return out
+
+        return read
 
     def close(self) -> None:
         """Release the simulator; the last backend of a host and port disconnects (and quits what it launched)."""

@@ -5,5 +5,5 @@ heading_error: {type: heading_error}
 elevation_angle: {type: elevation_angle}
 speed: {type: speed}
 electrics: {type: electrics, fields: [rpm, throttle, brake, steering, gear, wheel_speed]}
-lidar: {type: lidar, rays: 31, fov_deg: 270.0, range_m: 500.0, noise_std_m: 0.0}
+lidar: {type: lidar, rays: 31, fov_deg: 270.0, range_m: 500.0, noise_std_m: 0.0, source: geometry}
 centreline_speed: {type: centreline_speed}

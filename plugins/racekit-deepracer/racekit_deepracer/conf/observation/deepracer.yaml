@@ -3,5 +3,5 @@
 heading_error: {type: heading_error}
 speed: {type: speed}
 electrics: {type: electrics, fields: [steering, wheel_speed]}
-lidar: {type: lidar, rays: 31, fov_deg: 270.0, range_m: 5.0, noise_std_m: 0.0}
+lidar: {type: lidar, rays: 31, fov_deg: 270.0, range_m: 5.0, noise_std_m: 0.0, source: geometry}
 centreline_speed: {type: centreline_speed}
