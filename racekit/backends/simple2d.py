@@ -30,6 +30,7 @@ from racekit.backends.base import CarState, Controls
 from racekit.core.registry import Params
 from racekit.objects.collide import OBJ_COLUMNS, first_contact
 from racekit.tracks import Track
+from racekit.tracks.atlas import TrackAtlas
 from racekit.vehicles.params import GRAVITY, VehicleParams
 from racekit.vehicles.powertrain import (
     VEHICLE_FIELDS,
@@ -121,8 +122,9 @@ def _advance_car(
     contact: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Integrate car ``i`` over ``n_sub`` steps of ``dt``. ``st`` rows follow ``STATE_ROWS``; ``cmd`` rows are
-    throttle, brake, steering angle. ``walls`` (7, N) rows [x0, y0, dir_x, dir_y, length, left, right] of the centre
-    segments with the wall distances at their start (no walls: zero columns); ``wall_seg`` is each car's segment.
+    throttle, brake, steering angle. ``walls`` (9, N) rows [x0, y0, dir_x, dir_y, length, left, right, loop start,
+    loop rows] of the centre segments with the wall distances at their start and the first row and number of rows
+    of their loop (no walls: zero columns); ``wall_seg`` is each car's segment.
     ``objs`` (N, M, 6) are each car's objects (:mod:`racekit.objects.collide`; none: M = 0): the first one the
     footprint (half length and width ``car_half``) touches at any internal step goes to ``contact[i]`` (if -1)."""
     m, iz, lf, lr, h = k[0], k[1], k[2], k[3], k[4]
@@ -263,22 +265,25 @@ def _bounce(
     restitution: float,
 ) -> tuple[float, float, float, float, float]:  # pragma: no cover - compiled
     """Keep car ``i`` inside the walls: follow its centre segment, and at a wall remove the normal velocity
-    (keeping ``restitution`` of it, reversed), push it back to the wall and add the energy absorbed to damage."""
-    n_seg = walls.shape[1]
+    (keeping ``restitution`` of it, reversed), push it back to the wall and add the energy absorbed to damage.
+
+    The hops wrap within the segment's own loop (rows 7 and 8: its first row and number of rows), so a car of a
+    track set's batch follows the walls of its own track."""
     j = wall_seg[i]
+    base, count = int(walls[7, j]), int(walls[8, j])
     t = 0.0
     for _ in range(8):  # a car moves well under a segment per 10 ms step; a few hops always suffice
         t = (x - walls[0, j]) * walls[2, j] + (y - walls[1, j]) * walls[3, j]
         if t < 0.0:
-            j = (j - 1) % n_seg
+            j = base + (j - base - 1) % count
         elif t > walls[4, j]:
-            j = (j + 1) % n_seg
+            j = base + (j - base + 1) % count
         else:
             break
     wall_seg[i] = j
     nx, ny = -walls[3, j], walls[2, j]  # left normal of the segment
     d = (x - walls[0, j]) * nx + (y - walls[1, j]) * ny
-    k = (j + 1) % n_seg
+    k = base + (j - base + 1) % count
     w = min(max(t / walls[4, j], 0.0), 1.0)
     limit = walls[5, j] + w * (walls[5, k] - walls[5, j]) if d > 0.0 else walls[6, j] + w * (walls[6, k] - walls[6, j])
     if abs(d) <= limit:
@@ -395,14 +400,16 @@ class Simple2DBackend:
 
     Args:
         params: backend parameters (internal step, low-speed blend).
-        track: the track (used for elevation only; the env judges on/off road).
+        track: the track (its walls, where ``barriers`` has them; the env judges on/off road), or a track set's
+            :class:`~racekit.tracks.atlas.TrackAtlas` (every car then follows the walls of its own track).
         vehicle: the car.
         n: number of cars.
     """
 
-    def __init__(self, params: Simple2DParams, track: Track, vehicle: VehicleParams, n: int) -> None:
+    def __init__(self, params: Simple2DParams, track: Track | TrackAtlas, vehicle: VehicleParams, n: int) -> None:
         self.params = params
-        self.track = track
+        self.track = track if isinstance(track, Track) else track.tracks[0]
+        self._geometry = track  # the walls' (a set's atlas: every track's)
         self.vehicle = vehicle
         self.n = n
         # One (rows, N) array the kernel integrates in place; CarState's fields are views of its rows.
@@ -422,9 +429,10 @@ class Simple2DBackend:
             self._walls = np.ascontiguousarray(np.stack([
                 c[:, 0], c[:, 1], track.seg_dir[:, 0], track.seg_dir[:, 1], track.seg_len,
                 track.w_left + barriers.offset_m, track.w_right + barriers.offset_m,
+                track.row_base.astype(np.float64), track.row_count.astype(np.float64),
             ]))  # fmt: skip
         else:
-            self._walls = np.zeros((7, 0))
+            self._walls = np.zeros((9, 0))
         # Objects (set_objects): none by default, an empty loop in the kernel.
         self._objects = np.zeros((n, 0, OBJ_COLUMNS))
         self._car_half = np.array([0.5 * vehicle.length_m, 0.5 * vehicle.width_m])
@@ -470,7 +478,7 @@ class Simple2DBackend:
         st.wheel_speed[index] = speed
         if self._walls.shape[1]:
             xy = np.stack([np.atleast_1d(st.x[index]), np.atleast_1d(st.y[index])], axis=1)
-            self._wall_seg[index] = self.track.project(xy).index
+            self._wall_seg[index] = self._geometry.project(xy).index
 
     def advance(self, controls: Controls, duration: float) -> None:
         n_sub = max(1, round(duration / self.params.dt))

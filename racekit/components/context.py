@@ -16,6 +16,8 @@ from racekit.backends.base import CarState
 from racekit.objects import ObjectWorld
 from racekit.tracks import Track
 from racekit.tracks.angles import wrap_angle
+from racekit.tracks.atlas import TrackAtlas
+from racekit.tracks.track import WindowArg
 from racekit.vehicles.params import VehicleParams
 
 
@@ -36,6 +38,9 @@ class World:
             Components read its arrays at step time: after the step in ``ctx.after``'s instant
             (:attr:`~racekit.objects.ObjectWorld.packed`), before it in ``ctx.before``'s
             (:attr:`~racekit.objects.ObjectWorld.before`).
+        atlas: every track the batch drives, side by side in one plane (a track set's; the env's one track is an
+            atlas of one); None: ``track`` alone (:attr:`tracks` makes one). A car's track is its segment's:
+            ``atlas.row_member[ctx.after.index]``. ``track`` is the atlas's first.
     """
 
     track: Track
@@ -43,6 +48,17 @@ class World:
     dt: float
     shared: dict[str, Any] = field(default_factory=dict, compare=False, hash=False, repr=False)
     objects: ObjectWorld | None = field(default=None, compare=False, hash=False, repr=False)
+    atlas: TrackAtlas | None = field(default=None, compare=False, hash=False, repr=False)
+
+    @property
+    def tracks(self) -> TrackAtlas:
+        """The atlas of the tracks driven: :attr:`atlas`, or one of :attr:`track` alone (made once)."""
+        if self.atlas is not None:
+            return self.atlas
+        alone = self.shared.get("atlas")
+        if alone is None:
+            alone = self.shared["atlas"] = TrackAtlas([self.track])
+        return alone  # type: ignore[no-any-return]
 
 
 @dataclass
@@ -84,16 +100,16 @@ class Snapshot:
 
 
 def snapshot(
-    track: Track,
+    track: Track | TrackAtlas,
     state: CarState,
     hint: np.ndarray | None,
     previous: Snapshot | None = None,
-    window_m: float | None = None,
+    window_m: WindowArg = None,
 ) -> Snapshot:
     """Project the cars onto the track and measure them.
 
     Args:
-        track: the track.
+        track: the track (or a track set's atlas: each car measured on its own track).
         state: the cars.
         hint: the previous segment indices (keeps the projection right where a centre line crosses itself), or
             None for a global search (after a reset).
@@ -117,8 +133,9 @@ def snapshot(
     if previous is None:
         distance = np.zeros(state.x.shape[0])
     else:
+        length = track.row_length[proj.index]
         ds = proj.s - previous.s
-        ds = (ds + 0.5 * track.length) % track.length - 0.5 * track.length
+        ds = (ds + 0.5 * length) % length - 0.5 * length
         distance = previous.distance + ds
     return Snapshot(
         x=state.x.copy(),
@@ -137,7 +154,9 @@ def snapshot(
     )
 
 
-def restart(snap: Snapshot, track: Track, state: CarState, idx: np.ndarray, hint: np.ndarray, window_m: float) -> None:
+def restart(
+    snap: Snapshot, track: Track | TrackAtlas, state: CarState, idx: np.ndarray, hint: np.ndarray, window_m: WindowArg
+) -> None:
     """Measure cars ``idx`` afresh in ``snap``, in place, at the start of new episodes (distance 0).
 
     Args:
@@ -176,6 +195,10 @@ class StepContext:
         steps: ``(N,)`` steps taken in this episode, this one included.
         elapsed: ``(N,)`` seconds since the episode started.
         target_distance: ``(N,)`` arc length that completes the episode (lap fraction x track length), m.
+        lap_length: ``(N,)`` the length of each car's track, m (a track set's cars drive tracks of their own);
+            None: ``track.length`` for every car.
+        track_index: ``(N,)`` int64 each car's track of a set (``world.atlas.members[k]``; 0 for one track); None:
+            0 for every car.
         terminated_by: name of each termination that fired this step -> ``(N,)`` bool; filled before rewards.
         failed: ``(N,)`` bool, a failure termination fired (off road, wrong way, damage).
         truncated: ``(N,)`` bool, a truncation (timeout) fired.
@@ -213,3 +236,5 @@ class StepContext:
 
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
     cars: np.ndarray | None = None
+    lap_length: np.ndarray | None = None
+    track_index: np.ndarray | None = None

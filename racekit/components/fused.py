@@ -155,11 +155,12 @@ CAR_X = 7
 CAR_Y = 8
 CAR_YAW = 9
 CAR_S = 10  # the arc position on the centre line
+CAR_INDEX = 11  # the centre-line segment (its row of a track set's atlas names the car's track: TABLE_ROW_MEMBER)
 # ... and the snapshot's attribute each row holds, in row order.
 _CAR_FIELDS = _in_row_order({
     CAR_HEADING_ERROR: "heading_error", CAR_SPEED: "speed", CAR_CENTRELINE_SPEED: "centreline_speed",
     CAR_DISTANCE: "distance", CAR_OFFSET: "d", CAR_ON_ROAD: "on_road", CAR_DAMAGE: "damage", CAR_X: "x", CAR_Y: "y",
-    CAR_YAW: "yaw", CAR_S: "s",
+    CAR_YAW: "yaw", CAR_S: "s", CAR_INDEX: "index",
 })  # fmt: skip
 
 
@@ -168,7 +169,10 @@ def _pack_cars(snap: Any) -> tuple[np.ndarray, ...]:
     two agree). Written out rather than an ``attrgetter(*_CAR_FIELDS)``: Python's own attribute loads are
     specialised, and the getters measured 0.25 us a step more (with the electrics')."""
     s = snap
-    return s.heading_error, s.speed, s.centreline_speed, s.distance, s.d, s.on_road, s.damage, s.x, s.y, s.yaw, s.s
+    return (
+        s.heading_error, s.speed, s.centreline_speed, s.distance, s.d, s.on_road, s.damage, s.x, s.y, s.yaw, s.s,
+        s.index,
+    )  # fmt: skip
 
 
 # Rows of ``electrics``, the per-car ``(N,)`` arrays of the backend's car state the observation reads ...
@@ -208,16 +212,18 @@ LIDAR_NY = 7
 LIDAR_COS = 8  # (R,) cos and sin of the ray angles relative to the heading (R = 0: no LiDAR)
 LIDAR_SIN = 9
 LIDAR_RANGE = 10  # m
-LIDAR_SCALE = 11  # float32, multiplies the distances
 
-# Rows of ``ahead``, the track-ahead block's table and reach (:class:`FusedAhead`).
+# Rows of ``ahead``, the track-ahead block's table and reach (:class:`FusedAhead`); per track of a set, the
+# (T,) arrays (one entry for one track).
 AHEAD_TABLE = 0  # (M, C) float64 values every AHEAD_STEP metres of centre line, a column per channel (CHANNEL_*)
-AHEAD_STEP = 1  # m
-AHEAD_LENGTH = 2  # the track's length, m
+AHEAD_STEP = 1  # (T,) m
+AHEAD_LENGTH = 2  # (T,) the track's length, m
 AHEAD_HORIZON_M = 3  # the reach: max(min_m, horizon_m + horizon_s * speed), m
 AHEAD_HORIZON_S = 4
 AHEAD_MIN_M = 5
 AHEAD_FRACTIONS = 6  # (P,) the points' shares of the reach
+AHEAD_BASE = 7  # (T,) int64: the first row of each track's samples in AHEAD_TABLE
+AHEAD_ROWS = 8  # (T,) int64: its number of samples
 
 # Channels of the track-ahead table.
 CHANNEL_CURVATURE = 0  # signed curvature of the centre line, 1/m
@@ -233,6 +239,9 @@ TABLE_COUNTS = 3  # (K, N) int64 per-car counters, a row per termination (``stal
 TABLE_N_COLUMNS = 4  # D, the number of observation columns
 TABLE_N_REWARDS = 5  # T, the number of reward terms
 TABLE_N_TERMINATIONS = 6  # K, the number of terminations
+TABLE_ROW_MEMBER = 7  # (R,) int64 the track (of a set) of each centre-line segment; empty: every car on track 0
+TABLE_LAP_LENGTH = 8  # (T,) float64 each track's length, m (``timeout``); empty: the termination's own argument
+TABLE_SCALES = 9  # (T, D) float64 each observation column's scale on each track
 
 # Rows of the op table: per observation column its Source; per reward term its RewardOp and When; per termination
 # its TerminationOp and Kind. Few arrays, not one per row: each array argument costs the call ~0.1 us to unbox.
@@ -261,11 +270,13 @@ class FusedColumn:
         source: which per-car quantity.
         divisor: divides the raw value first (1.0: none).
         scale: multiplies the result.
+        per_track: the scale on each track of a set, where it depends on the track (None: ``scale`` on every one).
     """
 
     source: Source
     divisor: float = 1.0
     scale: float = 1.0
+    per_track: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -274,16 +285,18 @@ class FusedLidar:
     .cast_rays` and the component compute it.
 
     Args:
-        grid: the track's bucketed edges.
+        grid: the track's bucketed edges (a track set's: every track's, side by side).
         angles: ``(R,)`` ray angles relative to the heading, rad.
         range_m: maximum range, m.
         scale: multiplies the distances.
+        per_track: the scale on each track of a set (None: ``scale`` on every one).
     """
 
     grid: LidarGrid
     angles: np.ndarray
     range_m: float
     scale: float
+    per_track: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -292,23 +305,27 @@ class FusedAhead:
 
     Point ``p`` lies ``reach * fractions[p]`` metres ahead along the centre line, where ``reach = max(min_m,
     horizon_m + horizon_s * speed)``; a value there is the linear interpolation of ``table``'s channel between its
-    samples (every ``step`` metres, periodic), as :func:`ahead_values` computes it.
+    samples (every ``step`` metres, periodic), as :func:`ahead_values` computes it. A track set's tables lie one
+    after the other in ``table``: track ``k``'s ``rows[k]`` samples from row ``base[k]``, every ``step[k]`` metres.
 
     Args:
         table: ``(M, C)`` channel values (``CHANNEL_*``) every ``step`` metres from the start line.
-        step: m.
-        length: the track's length, m (``M * step``).
+        step: ``(T,)`` m, per track.
+        length: ``(T,)`` the track's length, m (``rows * step``).
         horizon_m, horizon_s, min_m: the reach.
         fractions: ``(P,)`` the points' shares of the reach.
+        base, rows: ``(T,)`` int64, each track's first row in ``table`` and its number of rows.
     """
 
     table: np.ndarray
-    step: float
-    length: float
+    step: np.ndarray
+    length: np.ndarray
     horizon_m: float
     horizon_s: float
     min_m: float
     fractions: np.ndarray
+    base: np.ndarray
+    rows: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -320,32 +337,42 @@ class AheadColumn:
         point: index into ``ahead.fractions``.
         channel: ``CHANNEL_*``.
         scale: multiplies the value.
+        per_track: the scale on each track of a set (None: ``scale`` on every one).
     """
 
     ahead: FusedAhead
     point: int
     channel: int
     scale: float
+    per_track: tuple[float, ...] | None = None
 
 
-def ahead_values(ahead: FusedAhead, s: np.ndarray, speed: np.ndarray, point: int, channel: int) -> np.ndarray:
+def ahead_values(
+    ahead: FusedAhead, s: np.ndarray, speed: np.ndarray, point: int, channel: int, track: np.ndarray | None = None
+) -> np.ndarray:
     """``(N,)`` the value of ``channel`` at ``point`` ahead of cars at arc positions ``s`` driving at ``speed``:
-    the numpy twin of :func:`_ahead_value`, the same operations in the same order."""
+    the numpy twin of :func:`_ahead_value`, the same operations in the same order.
+
+    Args:
+        track: ``(N,)`` int64 each car's track of a set (None: the first, the only one of a one-track run).
+    """
+    k = np.zeros(np.shape(s), dtype=np.int64) if track is None else track
+    length = ahead.length[k]
     reach = np.maximum(ahead.min_m, ahead.horizon_m + ahead.horizon_s * speed)
-    value = _interpolate(ahead, (s + reach * ahead.fractions[point]) % ahead.length, channel)
+    value = _interpolate(ahead, (s + reach * ahead.fractions[point]) % length, channel, k)
     if channel == CHANNEL_ELEVATION:
-        value = value - _interpolate(ahead, s % ahead.length, channel)
+        value = value - _interpolate(ahead, s % length, channel, k)
     return value
 
 
-def _interpolate(ahead: FusedAhead, arc: np.ndarray, channel: int) -> np.ndarray:
-    u = arc / ahead.step
+def _interpolate(ahead: FusedAhead, arc: np.ndarray, channel: int, track: np.ndarray) -> np.ndarray:
+    u = arc / ahead.step[track]
     floor = np.floor(u)
-    m = ahead.table.shape[0]
+    m, base = ahead.rows[track], ahead.base[track]
     i0 = floor.astype(np.int64) % m
     i1 = (i0 + 1) % m
     column = ahead.table[:, channel]
-    return column[i0] + (u - floor) * (column[i1] - column[i0])
+    return column[base + i0] + (u - floor) * (column[base + i1] - column[base + i0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -376,6 +403,9 @@ class FusedPlan:
         terminations: (op, kind, penalty, args, state) per termination.
         lidar: the spec's one LiDAR, or None.
         n: number of cars.
+        row_member: ``(R,)`` int64 the track of a set each centre-line segment belongs to (a car's track is its
+            segment's), None: one track.
+        lap_lengths: ``(T,)`` each track's length, m, None: one track (``timeout`` reads its own argument).
     """
 
     def __init__(
@@ -387,22 +417,38 @@ class FusedPlan:
         terminations: list[tuple[TerminationOp, Kind, float, tuple[float, ...], dict[str, Any] | None]],
         lidar: FusedLidar | None,
         n: int,
+        row_member: np.ndarray | None = None,
+        lap_lengths: np.ndarray | None = None,
     ) -> None:
         d, n_rewards, k = len(columns), len(rewards), len(terminations)
+        n_tracks = 1 if lap_lengths is None else len(lap_lengths)
         # Op codes, a row per OPS_*; parameters, a row per observation column, then per reward term, then per
-        # termination (columns: see PARAM_WEIGHT).
+        # termination (columns: see PARAM_WEIGHT); each column's scale on each track.
         self.ops = np.full((_N_OPS_ROWS, max(d, n_rewards, k, 1)), _PADDING, dtype=np.int64)
         self.params = np.zeros((d + n_rewards + k, MAX_ARGS + 1))
+        self.scales = np.zeros((n_tracks, d))
+
+        def per_track(scale: float, given: tuple[float, ...] | None) -> tuple[float, ...]:
+            if given is None:
+                return (scale,) * n_tracks
+            if len(given) != n_tracks:
+                raise ValueError(f"a column has {len(given)} scales per track for {n_tracks} tracks")
+            return given
+
         for c, col in enumerate(columns):
             if isinstance(col, FusedColumn):
                 self.ops[OPS_SOURCE, c] = col.source
                 self.params[c, :2] = col.divisor, col.scale
+                self.scales[:, c] = per_track(col.scale, col.per_track)
             elif isinstance(col, AheadColumn):
                 self.ops[OPS_SOURCE, c] = Source.AHEAD
                 self.params[c, :3] = col.point, col.channel, col.scale
+                self.scales[:, c] = per_track(col.scale, col.per_track)
             else:
                 self.ops[OPS_SOURCE, c] = Source.LIDAR
                 self.params[c, 0] = col[1]
+                # The distances are float32 and so is their scale (the component multiplies in float32).
+                self.scales[:, c] = np.asarray(per_track(col[0].scale, col[0].per_track), dtype=np.float32)
         for t, (reward_op, when, weight, args) in enumerate(rewards):
             self.ops[OPS_REWARD, t], self.ops[OPS_WHEN, t] = reward_op, when
             self.params[d + t, : len(args)] = _args(args)
@@ -420,9 +466,9 @@ class FusedPlan:
         )
         if lidar is None:
             grid = LidarGrid(np.array([[0.0, 0.0, 1.0, 0.0]]))
-            angles, range_m, scale = np.zeros(0), 0.0, 1.0
+            angles, range_m = np.zeros(0), 0.0
         else:
-            grid, angles, range_m, scale = lidar.grid, lidar.angles, float(lidar.range_m), float(lidar.scale)
+            grid, angles, range_m = lidar.grid, lidar.angles, float(lidar.range_m)
         self.grid = grid
         self.scratch = np.empty((n, angles.shape[0]), dtype=np.float32)
         self.parallel = n * max(angles.shape[0], 1) >= PARALLEL_FROM_RAYS
@@ -431,31 +477,48 @@ class FusedPlan:
             LIDAR_ORIGIN_X: float(grid.origin[0]), LIDAR_ORIGIN_Y: float(grid.origin[1]),
             LIDAR_CELL_SIZE: grid.cell_size, LIDAR_NX: grid.nx, LIDAR_NY: grid.ny,
             LIDAR_COS: np.ascontiguousarray(np.cos(angles)), LIDAR_SIN: np.ascontiguousarray(np.sin(angles)),
-            LIDAR_RANGE: range_m, LIDAR_SCALE: np.float32(scale),
+            LIDAR_RANGE: range_m,
         })  # fmt: skip
         aheads = {id(col.ahead): col.ahead for col in columns if isinstance(col, AheadColumn)}
         if len(aheads) > 1:
             raise ValueError("a fused plan reads at most one track-ahead block")
         ahead = next(iter(aheads.values()), None)
         if ahead is None:
-            ahead = FusedAhead(np.zeros((1, 4)), 1.0, 1.0, 0.0, 0.0, 0.0, np.zeros(1))
+            one, zero = np.ones(n_tracks), np.zeros(n_tracks, dtype=np.int64)
+            ahead = FusedAhead(np.zeros((1, 4)), one, one, 0.0, 0.0, 0.0, np.zeros(1), zero, zero + 1)
         self._ahead = _in_row_order({
-            AHEAD_TABLE: np.ascontiguousarray(ahead.table, dtype=np.float64), AHEAD_STEP: float(ahead.step),
-            AHEAD_LENGTH: float(ahead.length), AHEAD_HORIZON_M: float(ahead.horizon_m),
+            AHEAD_TABLE: np.ascontiguousarray(ahead.table, dtype=np.float64),
+            AHEAD_STEP: np.ascontiguousarray(ahead.step, dtype=np.float64),
+            AHEAD_LENGTH: np.ascontiguousarray(ahead.length, dtype=np.float64), AHEAD_HORIZON_M: float(ahead.horizon_m),
             AHEAD_HORIZON_S: float(ahead.horizon_s), AHEAD_MIN_M: float(ahead.min_m),
             AHEAD_FRACTIONS: np.ascontiguousarray(ahead.fractions, dtype=np.float64),
+            AHEAD_BASE: np.ascontiguousarray(ahead.base, dtype=np.int64),
+            AHEAD_ROWS: np.ascontiguousarray(ahead.rows, dtype=np.int64),
         })  # fmt: skip
+        no_rows = np.zeros(0, dtype=np.int64)
         self._tables = _in_row_order({
             TABLE_OPS: self.ops, TABLE_PARAMS: self.params, TABLE_BOUNDS: self.bounds, TABLE_COUNTS: self.counts,
             TABLE_N_COLUMNS: d, TABLE_N_REWARDS: n_rewards, TABLE_N_TERMINATIONS: k,
+            TABLE_ROW_MEMBER: no_rows if row_member is None else np.ascontiguousarray(row_member, dtype=np.int64),
+            TABLE_LAP_LENGTH: np.zeros(0) if lap_lengths is None else np.ascontiguousarray(lap_lengths, np.float64),
+            TABLE_SCALES: self.scales,
         })  # fmt: skip
         self._all = np.arange(n, dtype=np.int64)
         self._zeros, self._no_steps = np.zeros(n), np.zeros(n, dtype=np.int64)
 
     @classmethod
-    def build(cls, observers: list[Any], rewards: list[Any], terminations: list[Any], n: int) -> FusedPlan | None:
+    def build(
+        cls,
+        observers: list[Any],
+        rewards: list[Any],
+        terminations: list[Any],
+        n: int,
+        row_member: np.ndarray | None = None,
+        lap_lengths: np.ndarray | None = None,
+    ) -> FusedPlan | None:
         """The plan for these components (the env's, in config order), or None if any has no ``fused``
-        description or the observation has more than one LiDAR."""
+        description or the observation has more than one LiDAR (``row_member``, ``lap_lengths``: a track set's,
+        as in the constructor)."""
         columns: list[FusedColumn | AheadColumn | tuple[FusedLidar, int]] = []
         lidar: FusedLidar | None = None
         aheads: set[int] = set()
@@ -487,7 +550,7 @@ class FusedPlan:
             termination_rows.append((fused.op, Kind[term.kind.upper()], float(term.penalty), fused.args, fused.state))
         low = np.concatenate([o.low for o in observers])
         high = np.concatenate([o.high for o in observers])
-        return cls(columns, low, high, reward_rows, termination_rows, lidar, n)
+        return cls(columns, low, high, reward_rows, termination_rows, lidar, n, row_member, lap_lengths)
 
     def step(
         self,
@@ -564,7 +627,8 @@ def _observe_car(
         scratch: ``(N, R)`` float32 LiDAR distances.
         obs: ``(N, D)`` float32 output.
     """
-    ops, params, bounds = tables[TABLE_OPS], tables[TABLE_PARAMS], tables[TABLE_BOUNDS]
+    ops, params, bounds, scales = tables[TABLE_OPS], tables[TABLE_PARAMS], tables[TABLE_BOUNDS], tables[TABLE_SCALES]
+    m = _track_of(i, cars, tables)
     cos_a = lidar[LIDAR_COS]
     if cos_a.shape[0] > 0:
         cast_car(
@@ -576,11 +640,11 @@ def _observe_car(
         src = ops[OPS_SOURCE, c]
         if src == Source.LIDAR:  # observations.lidar
             # float32 x float32, as the component's numpy
-            value = scratch[i, int(params[c, 0])] * lidar[LIDAR_SCALE]
+            value = scratch[i, int(params[c, 0])] * np.float32(scales[m, c])
         elif src == Source.AHEAD:  # observations.track_ahead (fused.ahead_values)
             point, channel = int(params[c, 0]), int(params[c, 1])
-            raw = _ahead_value(ahead, cars[CAR_S][i], cars[CAR_SPEED][i], point, channel)
-            value = np.float32(raw * params[c, 2])
+            raw = _ahead_value(ahead, cars[CAR_S][i], cars[CAR_SPEED][i], point, channel, m)
+            value = np.float32(raw * scales[m, c])
         else:
             if src == Source.HEADING_ERROR:  # observations.heading_error
                 raw = cars[CAR_HEADING_ERROR][i]
@@ -610,7 +674,7 @@ def _observe_car(
                 raw = electrics[ELECTRIC_VY][i]
             else:  # Source.YAW_RATE
                 raw = electrics[ELECTRIC_YAW_RATE][i]
-            divisor, scale = params[c, 0], params[c, 1]
+            divisor, scale = params[c, 0], scales[m, c]
             value = np.float32((raw / divisor) * scale)
         # np.maximum then np.minimum, NaN kept (both comparisons are false for NaN).
         if value < bounds[BOUND_LOW, c]:
@@ -620,29 +684,39 @@ def _observe_car(
         obs[i, c] = value
 
 
+@numba.njit(cache=True, inline="always")
+def _track_of(i: int, cars: tuple[np.ndarray, ...], tables: tuple[Any, ...]) -> int:  # pragma: no cover
+    """Car ``i``'s track of a set: its segment's (TABLE_ROW_MEMBER); 0 for a one-track plan."""
+    row_member = tables[TABLE_ROW_MEMBER]
+    return row_member[cars[CAR_INDEX][i]] if row_member.shape[0] > 0 else 0
+
+
 @numba.njit(cache=True)
-def _ahead_interpolate(table: np.ndarray, step: float, arc: float, channel: int) -> float:  # pragma: no cover
-    """``fused._interpolate`` of one car: ``table``'s ``channel`` at ``arc``, periodic."""
+def _ahead_interpolate(
+    table: np.ndarray, base: int, m: int, step: float, arc: float, channel: int
+) -> float:  # pragma: no cover - compiled
+    """``fused._interpolate`` of one car: ``table``'s ``channel`` at ``arc``, periodic over its ``m`` rows from
+    row ``base``."""
     u = arc / step
     floor = math.floor(u)
-    m = table.shape[0]
     i0 = int(floor) % m
     i1 = (i0 + 1) % m
-    return table[i0, channel] + (u - floor) * (table[i1, channel] - table[i0, channel])
+    return table[base + i0, channel] + (u - floor) * (table[base + i1, channel] - table[base + i0, channel])
 
 
 @numba.njit(cache=True)
 def _ahead_value(
-    ahead: tuple[Any, ...], s: float, speed: float, point: int, channel: int
+    ahead: tuple[Any, ...], s: float, speed: float, point: int, channel: int, k: int
 ) -> float:  # pragma: no cover - compiled
-    """:func:`ahead_values` of one car."""
+    """:func:`ahead_values` of one car, on track ``k``."""
     reach = ahead[AHEAD_HORIZON_M] + ahead[AHEAD_HORIZON_S] * speed
     if reach < ahead[AHEAD_MIN_M]:  # np.maximum(min_m, reach); a NaN reach stays NaN
         reach = ahead[AHEAD_MIN_M]
-    length, table, step = ahead[AHEAD_LENGTH], ahead[AHEAD_TABLE], ahead[AHEAD_STEP]
-    value = _ahead_interpolate(table, step, (s + reach * ahead[AHEAD_FRACTIONS][point]) % length, channel)
+    length, table, step = ahead[AHEAD_LENGTH][k], ahead[AHEAD_TABLE], ahead[AHEAD_STEP][k]
+    base, m = ahead[AHEAD_BASE][k], ahead[AHEAD_ROWS][k]
+    value = _ahead_interpolate(table, base, m, step, (s + reach * ahead[AHEAD_FRACTIONS][point]) % length, channel)
     if channel == CHANNEL_ELEVATION:
-        value = value - _ahead_interpolate(table, step, s % length, channel)
+        value = value - _ahead_interpolate(table, base, m, step, s % length, channel)
     return value
 
 
@@ -704,6 +778,9 @@ def _judge_car(
             fired = damage[i] > max_damage
         elif op == TerminationOp.TIMEOUT:  # terminations.timeout: base_s + per_lap_s * target / length
             base_s, per_lap_s, length = params[p, 0], params[p, 1], params[p, 2]
+            lap_lengths = tables[TABLE_LAP_LENGTH]
+            if lap_lengths.shape[0] > 0:  # a track set: the car's track's length
+                length = lap_lengths[_track_of(i, cars, tables)]
             limit = base_s + per_lap_s * target[i] / length
             fired = elapsed[i] >= limit - 1e-9
         elif op == TerminationOp.STALLED:  # terminations.stalled: consecutive slow steps, afresh in a new episode

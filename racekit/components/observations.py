@@ -20,6 +20,7 @@ from racekit.core.registry import Params, Registry
 from racekit.sensors.camera import Camera, CameraModel, TrackTexture
 from racekit.sensors.lidar import LidarGrid, cast_objects, cast_rays
 from racekit.tracks import Track
+from racekit.tracks.atlas import TrackAtlas
 
 
 class ObservationComponent:
@@ -205,21 +206,38 @@ class LidarParams(Scaled):
     scale_m: float | None = Field(None, gt=0.0)
 
 
+def _mean_width(track_: Track) -> float:
+    """The track's mean road width, m (the default length scale of the LiDAR and track-ahead blocks)."""
+    return float(np.mean(track_.w_left + track_.w_right))
+
+
+def _track_index(ctx: StepContext, atlas: TrackAtlas) -> np.ndarray:
+    """``(N,)`` each car's track of the set (its segment's)."""
+    return ctx.track_index if ctx.track_index is not None else atlas.row_member[ctx.after.index]
+
+
 @OBSERVATIONS.register("lidar", LidarParams)
 def lidar(params: LidarParams, world: World) -> ObservationComponent:
-    """Distances to the track edges, and to the objects where there are any, along evenly spread rays, m."""
+    """Distances to the track edges, and to the objects where there are any, along evenly spread rays, m.
+
+    With a track set the rays are cast against every track's edges at once (the tracks lie far enough apart that
+    a ray never reaches another), and each car's distances are normalised by its own track's width, as a run on
+    that track alone normalises them; the upper bound is the largest of the tracks'."""
+    atlas = world.tracks
     # One grid per env, whatever its number of LiDARs (the fused step casts against a single grid).
     grid = world.shared.get("lidar_grid")
     if grid is None:
-        grid = world.shared["lidar_grid"] = LidarGrid(world.track.edge_segments)
+        grid = world.shared["lidar_grid"] = LidarGrid(atlas.edge_segments)
     half = math.radians(params.fov_deg) / 2.0
     # A full circle would cast its first and last ray in the same direction.
     if params.fov_deg >= 360.0:
         angles = np.linspace(-half, half, params.rays, endpoint=False)
     else:
         angles = np.linspace(-half, half, params.rays) if params.rays > 1 else np.zeros(1)
-    width = float(np.mean(world.track.w_left + world.track.w_right))
-    k = 1.0 / (params.scale_m or 4.0 * width) if params.normalize else 1.0
+    ks = tuple(1.0 / (params.scale_m or 4.0 * _mean_width(m)) if params.normalize else 1.0 for m in atlas.tracks)
+    k = ks[0]
+    # Per car on a set: float32 like the distances, as `dist * k` rounds a Python float.
+    per_car = np.array(ks, dtype=np.float32)[:, None] if len(ks) > 1 else None
 
     objects = world.objects
 
@@ -231,11 +249,12 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
             cast_objects(a.x, a.y, a.yaw, angles, rows, params.range_m, dist)
         if params.noise_std_m > 0.0:
             dist = np.clip(dist + ctx.rng.normal(0.0, params.noise_std_m, dist.shape), 0.0, params.range_m)
-        return dist * k
+        return dist * k if per_car is None else dist * per_car[_track_index(ctx, atlas)]
 
     # Noise is drawn from the env's numpy generator, which a compiled kernel cannot share: noisy LiDARs run fn.
-    fused = fz.FusedLidar(grid, angles, params.range_m, k) if params.noise_std_m == 0.0 else None
-    return ObservationComponent(np.zeros(params.rays), np.full(params.rays, params.range_m * k), fn, fused)
+    by_track = ks if per_car is not None else None
+    fused = fz.FusedLidar(grid, angles, params.range_m, k, by_track) if params.noise_std_m == 0.0 else None
+    return ObservationComponent(np.zeros(params.rays), np.full(params.rays, params.range_m * max(ks)), fn, fused)
 
 
 class TrackAheadParams(Scaled):
@@ -295,23 +314,32 @@ def track_ahead(params: TrackAheadParams, world: World) -> ObservationComponent:
     the car's top speed, yaw rate x ``scale_m`` / top speed (a car at its top speed on a curve of curvature k
     reads like that curvature).
     """
-    track_, vehicle = world.track, world.vehicle
-    width = float(np.mean(track_.w_left + track_.w_right))
-    scale_m = params.scale_m or 4.0 * width
-    spacing = float(np.median(track_.seg_len))
-    smooth_m = params.smooth_m if params.smooth_m is not None else 2.0 * spacing
-    # Sampled finer than the vertices so that the interpolation adds nothing of its own.
-    step = track_.length / max(math.ceil(track_.length / min(spacing, 1.0)), 8)
+    atlas, vehicle = world.tracks, world.vehicle
+    members = atlas.tracks
+    # Per track of a set: its own length scale, table and sample step, as a run on that track alone has them.
+    scales_m = [params.scale_m or 4.0 * _mean_width(m) for m in members]
+    tables, steps = [], []
+    for member in members:
+        spacing = float(np.median(member.seg_len))
+        smooth_m = params.smooth_m if params.smooth_m is not None else 2.0 * spacing
+        # Sampled finer than the vertices so that the interpolation adds nothing of its own.
+        step = member.length / max(math.ceil(member.length / min(spacing, 1.0)), 8)
+        tables.append(_ahead_table(member, step, smooth_m))
+        steps.append(step)
+    rows = np.array([len(table) for table in tables], dtype=np.int64)
     ahead = fz.FusedAhead(
-        table=_ahead_table(track_, step, smooth_m),
-        step=step,
-        length=track_.length,
+        table=np.concatenate(tables),
+        step=np.array(steps),
+        length=np.array([m.length for m in members]),
         horizon_m=params.horizon_m,
         horizon_s=params.horizon_s,
         min_m=params.min_m,
         fractions=np.arange(1, params.points + 1) / params.points,
+        base=np.concatenate([[0], np.cumsum(rows)[:-1]]).astype(np.int64),
+        rows=rows,
     )
-    with_elevation = track_.has_elevation if params.elevation == "auto" else params.elevation
+    # The columns are the same on every track: elevation where any track of the set has it ("auto").
+    with_elevation = atlas.has_elevation if params.elevation == "auto" else params.elevation
     channels = [fz.CHANNEL_CURVATURE]
     if params.widths:
         channels += [fz.CHANNEL_W_LEFT, fz.CHANNEL_W_RIGHT]
@@ -319,44 +347,69 @@ def track_ahead(params: TrackAheadParams, world: World) -> ObservationComponent:
         channels.append(fz.CHANNEL_ELEVATION)
     top = vehicle.gearing_top_speed_mps
     norm = params.normalize
-    length_k = 1.0 / scale_m if norm else 1.0
-    channel_scale = {
-        fz.CHANNEL_CURVATURE: scale_m if norm else 1.0,
-        fz.CHANNEL_W_LEFT: length_k,
-        fz.CHANNEL_W_RIGHT: length_k,
-        fz.CHANNEL_ELEVATION: length_k,
-    }
-    # The car's columns: (source, divisor, scale, low, high) before the points' columns.
-    v_k = 1.0 / top if norm else 1.0
+
+    def channel_scales(scale_m: float) -> dict[int, float]:
+        length_k = 1.0 / scale_m if norm else 1.0
+        return {
+            fz.CHANNEL_CURVATURE: scale_m if norm else 1.0,
+            fz.CHANNEL_W_LEFT: length_k,
+            fz.CHANNEL_W_RIGHT: length_k,
+            fz.CHANNEL_ELEVATION: length_k,
+        }
+
+    def car_scales(scale_m: float) -> list[float]:
+        """The car's columns' scales: offset, heading error, vx, vy, yaw rate."""
+        v_k = 1.0 / top if norm else 1.0
+        return [
+            1.0 / scale_m if norm else 1.0,
+            1.0 / math.pi if norm else 1.0,
+            v_k,
+            v_k,
+            scale_m / top if norm else 1.0,
+        ]
+
+    by_track = [car_scales(m) for m in scales_m]  # [track][column]
+    channel_by_track = [channel_scales(m) for m in scales_m]
+    several = len(members) > 1
+    # The car's columns: (source, divisor, low, high) before the points' columns.
     car_columns = [
-        (fz.Source.OFFSET, 1.0, length_k, -_AHEAD_BOUND, _AHEAD_BOUND),
-        (fz.Source.HEADING_ERROR, 1.0, 1.0 / math.pi if norm else 1.0, -math.pi, math.pi),
-        (fz.Source.VX, 1.0, v_k, -4.0, 4.0),
-        (fz.Source.VY, 1.0, v_k, -4.0, 4.0),
-        (fz.Source.YAW_RATE, 1.0, scale_m / top if norm else 1.0, -_AHEAD_BOUND, _AHEAD_BOUND),
+        (fz.Source.OFFSET, 1.0, -_AHEAD_BOUND, _AHEAD_BOUND),
+        (fz.Source.HEADING_ERROR, 1.0, -math.pi, math.pi),
+        (fz.Source.VX, 1.0, -4.0, 4.0),
+        (fz.Source.VY, 1.0, -4.0, 4.0),
+        (fz.Source.YAW_RATE, 1.0, -_AHEAD_BOUND, _AHEAD_BOUND),
     ]
-    fused: list[fz.FusedColumn | fz.AheadColumn] = [fz.FusedColumn(src, div, k) for src, div, k, _, _ in car_columns]
+    fused: list[fz.FusedColumn | fz.AheadColumn] = [
+        fz.FusedColumn(src, div, by_track[0][j], tuple(s[j] for s in by_track) if several else None)
+        for j, (src, div, _, _) in enumerate(car_columns)
+    ]
     low = [lo if norm else -np.inf for *_, lo, _ in car_columns]
     high = [hi if norm else np.inf for *_, _, hi in car_columns]
     if norm:  # heading error normalised reads -1..1
         low[1], high[1] = -1.0, 1.0
     for point in range(params.points):
         for channel in channels:
-            fused.append(fz.AheadColumn(ahead, point, channel, channel_scale[channel]))
+            per_track = tuple(c[channel] for c in channel_by_track) if several else None
+            fused.append(fz.AheadColumn(ahead, point, channel, channel_by_track[0][channel], per_track))
             bound = _AHEAD_BOUND if norm else np.inf
             low.append(0.0 if channel in (fz.CHANNEL_W_LEFT, fz.CHANNEL_W_RIGHT) else -bound)
             high.append(bound)
+    # (T, columns) scales: row k multiplies the columns of the cars on track k.
+    scale_table = np.array([[col.scale if col.per_track is None else col.per_track[k] for col in fused]
+                            for k in range(len(members))])  # fmt: skip
 
     def fn(ctx: StepContext) -> np.ndarray:
         a, st = ctx.after, ctx.state
+        track = _track_index(ctx, atlas) if several else None
         raw = (a.d, a.heading_error, st.vx, st.vy, st.yaw_rate)
         out = np.empty((a.s.shape[0], len(fused)))
-        for j, (value, (_, div, k, _, _)) in enumerate(zip(raw, car_columns, strict=True)):
-            out[:, j] = (value / div) * k
+        for j, (value, (_, div, _, _)) in enumerate(zip(raw, car_columns, strict=True)):
+            out[:, j] = (value / div) * (scale_table[0, j] if track is None else scale_table[track, j])
         j = len(car_columns)
         for point in range(params.points):
             for channel in channels:
-                out[:, j] = fz.ahead_values(ahead, a.s, a.speed, point, channel) * channel_scale[channel]
+                values = fz.ahead_values(ahead, a.s, a.speed, point, channel, track)
+                out[:, j] = values * (scale_table[0, j] if track is None else scale_table[track, j])
                 j += 1
         return out
 

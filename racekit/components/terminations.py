@@ -122,11 +122,13 @@ class TimeoutParams(PenaltyParams):
 
 @TERMINATIONS.register("timeout", TimeoutParams)
 def timeout(params: TimeoutParams, world: World) -> Termination:
-    """Truncation: out of time (thesis eq. 15)."""
+    """Truncation: out of time (thesis eq. 15). Each car's lap is its own track's (``ctx.lap_length``, a track
+    set's cars drive tracks of their own)."""
     length = world.track.length
 
     def fn(ctx: StepContext) -> np.ndarray:
-        limit = params.base_s + params.per_lap_s * ctx.target_distance / length
+        lap = ctx.lap_length if ctx.lap_length is not None else length
+        limit = params.base_s + params.per_lap_s * ctx.target_distance / lap
         return ctx.elapsed >= limit - 1e-9
 
     fused = fz.FusedTerm(fz.TerminationOp.TIMEOUT, (params.base_s, params.per_lap_s, length))

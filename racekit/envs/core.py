@@ -27,16 +27,30 @@ from racekit.core.spec import ExperimentSpec, RandomStart
 from racekit.envs.baseline_hook import baseline_controller_for
 from racekit.envs.frames import FrameStack
 from racekit.envs.start_plan import StartPlan, start_plan_for
+from racekit.envs.track_draw import TrackDraw, check_set_support
 from racekit.objects import ObjectWorld
 from racekit.tracks import TRACKS, Track
+from racekit.tracks.atlas import TrackAtlas
 
 # The kind codes as plain ints: numpy compares an array with an IntEnum member about 3x slower than with an int.
 _FAILURE, _SUCCESS, _TRUNCATION = int(Kind.FAILURE), int(Kind.SUCCESS), int(Kind.TRUNCATION)
 
 
 def build_track(spec: ExperimentSpec) -> Track:
-    """The spec's track."""
+    """The spec's track (a set's first)."""
     return TRACKS.get(spec.track.type).factory(spec.track.params)
+
+
+def build_tracks(spec: ExperimentSpec) -> list[Track]:
+    """Every track the spec's cars drive: its track set's members in order, or its one track."""
+    if not spec.track_set.enabled:
+        return [build_track(spec)]
+    return [TRACKS.get(member.type).factory(member.params) for member in spec.track_set.members]
+
+
+def sensor_reach(spec: ExperimentSpec) -> float:
+    """The farthest any observation component of ``spec`` sees, m (its LiDARs' longest ``range_m``; 0 without)."""
+    return max([float(getattr(c.params, "range_m", 0.0) or 0.0) for c in spec.observation.values()] + [0.0])
 
 
 def track_name(spec: ExperimentSpec) -> str | None:
@@ -80,6 +94,7 @@ class StepResult:
         reason: ``(N,)`` name of the termination that ended each episode, "" where none did.
         lap_time: ``(N,)`` seconds to drive the target distance, NaN where not reached this step.
         completion: ``(N,)`` share of a full lap driven this episode.
+        track: ``(N,)`` int64 the track (of :attr:`RaceCore.tracks`) each car drove this step (0 for one track).
     """
 
     obs: np.ndarray
@@ -89,16 +104,23 @@ class StepResult:
     reason: np.ndarray
     lap_time: np.ndarray
     completion: np.ndarray
+    track: np.ndarray | None = None
 
 
 class RaceCore:
-    """N cars racing on one track.
+    """N cars racing on one track, or on the tracks of a set (``spec.track_set``), each car on its own.
+
+    A set's tracks lie side by side in one plane (:class:`~racekit.tracks.atlas.TrackAtlas`), so the batch steps
+    in the same calls as on one track; a car draws its track at each episode start (``track_set.draw``,
+    :mod:`racekit.envs.track_draw`) and drives its track's lap (target distance, time limit, start plan). One
+    track is an atlas of one: the same code, the same arrays.
 
     Args:
         spec: the validated experiment.
         n: number of cars.
-        seed: seed of the start randomisation and sensor noise.
+        seed: seed of the start randomisation, the tracks drawn and sensor noise.
         track: a prebuilt track (saves rebuilding it for several cores); default: built from ``spec``.
+        tracks: prebuilt tracks of the spec's set, in its order; default: built from ``spec``.
         compiled: evaluate the observation, reward and terminations in one compiled call per step when every
             component is a built-in one (:mod:`racekit.components.fused`; same arrays as the generic path, several times
             faster); False: always call the components one by one.
@@ -111,10 +133,21 @@ class RaceCore:
         seed: int | None = None,
         track: Track | None = None,
         compiled: bool = True,
+        tracks: list[Track] | None = None,
     ) -> None:
         self.spec = spec
         self.n = n
-        self.track = track if track is not None else build_track(spec)
+        if tracks is None:
+            tracks = [track] if track is not None else build_tracks(spec)
+        #: Every track the cars drive (the set's members in order; one track: a list of it).
+        self.tracks: list[Track] = list(tracks)
+        self.track = self.tracks[0]
+        #: Each track's name as ``spec.track_set.tracks`` gives it (one track: its type), for ``info["track"]``.
+        self.track_names = [name for name, _ in spec.per_track()]
+        if len(self.tracks) > 1:
+            check_set_support(spec, self._sources(spec))
+        #: The tracks side by side in one plane: what the cars are projected on, cast against and walled in by.
+        self.atlas = TrackAtlas(self.tracks, sensor_reach(spec))
         self.vehicle = spec.vehicle
         self.dt = 1.0 / spec.env.action_hz
         #: Every car's obstacles and bot cars (``spec.objects``), None without any: nothing then costs a thing.
@@ -124,9 +157,11 @@ class RaceCore:
             self.objects = ObjectWorld(
                 spec.objects, self.track, n, self.vehicle.length_m, self.vehicle.width_m, first_layout
             )
-        self.world = World(self.track, self.vehicle, self.dt, objects=self.objects)
+        self.world = World(self.track, self.vehicle, self.dt, objects=self.objects, atlas=self.atlas)
+        # A set's cars are walled in by their own tracks' walls: the backend gets the atlas (simple2d's walls follow
+        # each segment's own loop); one track's backends get the track, as they always have.
         self.backend: Backend = BACKENDS.get(spec.backend.type).factory(
-            spec.backend.params, self.track, self.vehicle, n
+            spec.backend.params, self.track if self.atlas.size == 1 else self.atlas, self.vehicle, n
         )
         # A backend that tests contact in its own integration loop (simple2d) reads the objects in place; for the
         # others the env tests the pose after each step.
@@ -139,6 +174,11 @@ class RaceCore:
             self._check_collision_termination(spec)
         self.observers = [OBSERVATIONS.get(c.type).factory(c.params, self.world) for c in spec.observation.values()]
         self.action_map: ActionMap = ACTIONS.get(spec.action.type).factory(spec.action.params, self.world, n)
+        if self.action_map.needs_baseline and self.atlas.size > 1:
+            raise ConfigError(
+                f"action: {spec.action.type} corrects a baseline controller on one track; not supported yet with a "
+                f"track set ([{', '.join(spec.track_set.tracks)}])"
+            )
         self.action_map.bind(self.backend.state)
         self._extra = self.action_map.obs_size  # observation columns the action map appends
         # Whether the action map measures at every observation (its columns, or a baseline's command it keeps).
@@ -177,23 +217,35 @@ class RaceCore:
         self.action_space = self.action_map.space
         self.rng = np.random.default_rng(seed)
         self._starts = 0  # episodes placed so far, for RandomStart.advance_fraction
-        self.start_plan: StartPlan | None = None  # random_start.from_plan's poses (set_start_plan)
-        self._plan_asked = False  # the plan was handed over, or asked of the lap-time wing (once)
+        # random_start.from_plan's poses, one plan per track (set_start_plans); each handed over, or asked of the
+        # lap-time wing at its track's first such start (once).
+        self.start_plans: list[StartPlan | None] = [None] * self.atlas.size
+        self._plans_asked = [False] * self.atlas.size
         self._warned_no_plan = False
+        #: ``(N,)`` int64 each car's track (an index into :attr:`tracks`), drawn at each episode start.
+        self.track_index = np.zeros(n, dtype=np.int64)
+        self._pinned: np.ndarray | None = None  # tracks given to reset(tracks=...) for the cars placed next
+        #: The draw of the next tracks (``track_set.draw``) and its per-track record.
+        self.draw = TrackDraw(spec.track_set.draw, self.atlas.lengths)
+        # (N,) each car's lap length, m (its track's).
+        self._lap_length = np.full(n, self.atlas.lengths[0])
         first = spec.curriculum.stages[0]
         self.set_stage(first.fraction, first.increment, first.final_fraction, spec.curriculum.random_start)
         self.learning_starts = spec.curriculum.learning_starts
         self.total_steps = 0
         self.steps = np.zeros(n, dtype=np.int64)
         self.elapsed = np.zeros(n)
-        self.target_distance = np.full(n, self.fraction * self.track.length)
+        self.target_distance = self.fraction * self._lap_length
         self.snap: Snapshot | None = None
         self._last_obs: np.ndarray | None = None
         self.render_mode: str | None = None  # read by SB3's VecEnv
         # The hinted projection searches as far as a car can go in three steps at its top speed (at least a few
         # segments), not the default 5 % of a lap: on a 4 km circuit that is 10x fewer candidates per car.
+        # Per track of a set: each its own.
         top = self.vehicle.gearing_top_speed_mps
-        self._window_m = float(min(0.05 * self.track.length, max(3.0 * top * self.dt, 4.0 * self.track.seg_len.max())))
+        self._window_m = tuple(
+            float(min(0.05 * t.length, max(3.0 * top * self.dt, 4.0 * t.seg_len.max()))) for t in self.tracks
+        )
         # Per-termination lookups (index NO_TERMINATION, -1, reads the last entry and is masked out). The kinds are
         # coded as the compiled step codes them (fused.Kind), so both paths read `code` alike.
         self._kinds = np.array([int(Kind[t.kind.upper()]) for _, t in self.terminations] + [NO_TERMINATION])
@@ -211,12 +263,28 @@ class RaceCore:
         #: plugin's) or ``compiled=False``.
         # With objects the generic path runs: the compiled step's LiDAR does not see them.
         fusable = compiled and self.objects is None
-        self.fused = FusedPlan.build(self.observers, self.rewards, self.terminations, n) if fusable else None
+        self.fused = (
+            FusedPlan.build(
+                self.observers, self.rewards, self.terminations, n, self.atlas.row_member, self.atlas.lengths
+            )
+            if fusable
+            else None
+        )
         self._obs_dim = int(self._obs_low.shape[0])
         self._all = np.arange(n)
         if self.action_map.needs_baseline:
             # After everything else: the provider reads the built core (its spec, track and backend state).
             self.action_map.set_baseline(baseline_controller_for(self))
+
+    @staticmethod
+    def _sources(spec: ExperimentSpec) -> dict[str, str]:
+        """Each observation, reward and termination component's key -> where its type was registered."""
+        families = (("observation", OBSERVATIONS), ("reward", REWARDS), ("termination", TERMINATIONS))
+        return {
+            f"{family}.{name}": registry.get(c.type).source  # type: ignore[attr-defined]
+            for family, registry in families
+            for name, c in getattr(spec, family).items()
+        }
 
     @staticmethod
     def _check_collision_termination(spec: ExperimentSpec) -> None:
@@ -254,17 +322,43 @@ class RaceCore:
     def set_start_plan(self, plan: StartPlan | None) -> None:
         """The poses and speeds that ``random_start.from_plan`` draws training starts from, instead of the plan the
         core would ask the lap-time wing for at its first such start (None: none; such starts then fall back to
-        the centre line, with a warning)."""
-        self.start_plan = plan
-        self._plan_asked = True
+        the centre line, with a warning). A set's first track's (:meth:`set_start_plans` gives every track's)."""
+        self.start_plans[0] = plan
+        self._plans_asked[0] = True
+
+    def set_start_plans(self, plans: list[StartPlan | None]) -> None:
+        """:meth:`set_start_plan` for every track of the set, in its order (each plan on its track alone, in its
+        own coordinates)."""
+        if len(plans) != self.atlas.size:
+            raise ValueError(f"{len(plans)} start plans for {self.atlas.size} tracks")
+        self.start_plans = list(plans)
+        self._plans_asked = [True] * self.atlas.size
+
+    @property
+    def start_plan(self) -> StartPlan | None:
+        """The first track's start plan (see :meth:`set_start_plan`)."""
+        return self.start_plans[0]
 
     # -- reset -------------------------------------------------------------------------------------------------
 
-    def reset(self, index: np.ndarray | None = None, seed: int | None = None) -> np.ndarray:
-        """Start new episodes for cars ``index`` (all when None); return the whole batch's observations."""
+    def reset(
+        self, index: np.ndarray | None = None, seed: int | None = None, tracks: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Start new episodes for cars ``index`` (all when None); return the whole batch's observations.
+
+        Args:
+            index: the cars.
+            seed: reseed the env's generator first.
+            tracks: a set's track (index into :attr:`tracks`) for each car of ``index``, instead of drawing them.
+        """
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         idx = np.arange(self.n) if index is None else np.asarray(index)
+        if tracks is not None and idx.size:
+            pinned = np.broadcast_to(np.asarray(tracks, dtype=np.int64), idx.shape)
+            if pinned.size and not ((pinned >= 0) & (pinned < self.atlas.size)).all():
+                raise ValueError(f"tracks must be 0 ... {self.atlas.size - 1}, got {tracks}")
+            self._pinned = pinned.copy()
         if idx.size:
             self._place(idx)
         if self.frames is not None:
@@ -331,6 +425,8 @@ class RaceCore:
             target_distance=self.target_distance[idx],
             rng=self.rng,
             cars=idx,
+            lap_length=self._lap_length[idx],
+            track_index=self.track_index[idx],
         )
 
     @property
@@ -338,22 +434,55 @@ class RaceCore:
         return self.action_space.shape or ()
 
     def _place(self, idx: np.ndarray) -> None:
-        track, rs, k = self.track, self.random_start, idx.size
-        if rs.enabled and rs.from_plan and not self._plan_asked:
+        """Start episodes for cars ``idx``: each draws its track (a set's), then its start on that track."""
+        atlas = self.atlas
+        if atlas.size > 1:
+            pinned, self._pinned = self._pinned, None
+            self.track_index[idx] = pinned if pinned is not None else self.draw.sample(self.rng, idx.size)
+            self._lap_length[idx] = atlas.lengths[self.track_index[idx]]
+            # Track by track, in the set's order (reproducible draws); every car placed in one call at the end.
+            groups = [(k, idx[self.track_index[idx] == k]) for k in range(atlas.size)]
+        else:
+            groups = [(0, idx)]
+        groups = [(k, rows) for k, rows in groups if rows.size]
+        starts = [self._start_on(k, rows) for k, rows in groups]
+        if len(starts) == 1:
+            rows, (x, y, yaw, speed, seg0) = groups[0][1], starts[0]
+        else:
+            rows = np.concatenate([rows for _, rows in groups])
+            x, y, yaw, speed, seg0 = (np.concatenate(parts) for parts in zip(*starts, strict=True))
+        self._finish_place(rows, x, y, yaw, speed, seg0)
+
+    def _start_on(self, k: int, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Starts of cars ``idx`` on track ``k``: (x, y, yaw, speed, segment) in the atlas's plane and rows."""
+        track, rs, count = self.tracks[k], self.random_start, idx.size
+        if rs.enabled and rs.from_plan and not self._plans_asked[k]:
             # A core built by hand (gymnasium.make, a notebook) starts where racekit train's would: the limit's plan
-            # (solved once per track and car, then cached).
-            self.set_start_plan(start_plan_for(self.spec, track))
-        plan = self.start_plan if (rs.enabled and rs.from_plan) else None
+            # (solved once per track and car, then cached), each track's on that track alone.
+            self.start_plans[k] = start_plan_for(self.spec.per_track()[k][1], track)
+            self._plans_asked[k] = True
+        plan = self.start_plans[k] if (rs.enabled and rs.from_plan) else None
         if rs.enabled and rs.from_plan and plan is None and not self._warned_no_plan:
             warnings.warn(
                 "curriculum.random_start.from_plan: no plan of the limit for this car and backend (or None was "
                 "handed to set_start_plan); starting on the centre line instead",
-                stacklevel=2,
+                stacklevel=3,
             )
             self._warned_no_plan = True
         if plan is not None:
-            self._place_on_plan(idx, plan, rs)
-            return
+            x, y, yaw, speed, seg0 = self._start_on_plan(track, count, plan, rs)
+        else:
+            x, y, yaw, speed, seg0 = self._start_on_line(track, idx, rs)
+        dx, dy = self.atlas.offsets[k]
+        if dx or dy:  # a set's track away from the origin: into the atlas's plane and rows
+            x, y = x + dx, y + dy
+        return x, y, yaw, speed, seg0 + self.atlas.base[k]
+
+    def _start_on_line(
+        self, track: Track, idx: np.ndarray, rs: RandomStart
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Starts on (or jittered about) the centre line of ``track``, in its own coordinates."""
+        k = idx.size
         if rs.enabled and rs.advance_fraction is not None:
             # Round robin: each new episode starts advance_fraction of a lap further on than the one before.
             count = self._starts + np.arange(k)
@@ -377,7 +506,7 @@ class RaceCore:
             x, y, yaw = self._clear_start(idx, x, y, yaw)
         low, high = rs.speed_range
         speed = self.rng.uniform(low, high, k) if (rs.enabled and high > low) else np.full(k, low)
-        self._finish_place(idx, x, y, yaw, speed, seg0)
+        return x, y, yaw, speed, seg0
 
     def _clear_start(
         self, idx: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
@@ -395,25 +524,25 @@ class RaceCore:
     def _finish_place(
         self, idx: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray, seg0: np.ndarray
     ) -> None:
-        """Put cars ``idx`` there and start their episodes."""
-        track = self.track
+        """Put cars ``idx`` there (the atlas's plane; ``seg0``: its rows) and start their episodes."""
         if self.objects is not None:
             self.objects.reset(idx, self.rng)
         self.backend.place(idx, x, y, yaw, speed)
         self.action_map.reset(idx)
         self.steps[idx] = 0
         self.elapsed[idx] = 0.0
-        self.target_distance[idx] = self.fraction * track.length
+        self.target_distance[idx] = self.fraction * self._lap_length[idx]
         if self.snap is None:
-            self.snap = snapshot(track, self.backend.state, hint=None)
+            self.snap = snapshot(self.atlas, self.backend.state, hint=None)
         # The start's own segment is the hint: a local search, not a global one (and right on a figure-of-eight).
-        restart(self.snap, track, self.backend.state, idx, seg0, self._window_m)
+        restart(self.snap, self.atlas, self.backend.state, idx, seg0, self._window_m)
         self._update_grade(idx)
 
-    def _place_on_plan(self, idx: np.ndarray, plan: StartPlan, rs: RandomStart) -> None:
-        """Cars ``idx`` at plan points drawn uniformly, jittered by ``lateral_m`` and ``heading_deg``, at a share of
-        the plan's speed; ``standing_share`` of them at the start line at rest instead."""
-        track, k = self.track, idx.size
+    def _start_on_plan(
+        self, track: Track, k: int, plan: StartPlan, rs: RandomStart
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``k`` starts at plan points drawn uniformly, jittered by ``lateral_m`` and ``heading_deg``, at a share of
+        the plan's speed; ``standing_share`` of them at the start line at rest instead (``track``'s coordinates)."""
         j = self.rng.integers(0, len(plan), k)
         x, y, yaw, seg0 = plan.x[j].copy(), plan.y[j].copy(), plan.yaw[j].copy(), plan.segment[j].copy()
         low, high = rs.plan_speed_range
@@ -429,15 +558,24 @@ class RaceCore:
                 points, heading, _, _, seg_start = track.frame_at(np.zeros(int(np.count_nonzero(standing))))
                 x[standing], y[standing], yaw[standing] = points[:, 0], points[:, 1], heading
                 seg0[standing], speed[standing] = seg_start, 0.0
-        self._finish_place(idx, x, y, yaw, speed, seg0)
+        return x, y, yaw, speed, seg0
 
     def _update_grade(self, idx: np.ndarray | slice) -> None:
         """Backends without elevation of their own read the road grade under each car (signed by direction)."""
         assert self.snap is not None
         st, snap = self.backend.state, self.snap
-        if self.track.has_elevation:
+        if not self.atlas.has_elevation:
+            return
+        if self.atlas.size == 1:
             st.pitch[idx] = self.track.grade_at(snap.s[idx]) * np.cos(snap.heading_error[idx])
             st.z[idx] = self.track.elevation_at(snap.s[idx])
+            return
+        rows = np.arange(self.n)[idx]
+        for k, track in enumerate(self.tracks):
+            on = rows[self.track_index[rows] == k]
+            if on.size:
+                st.pitch[on] = track.grade_at(snap.s[on]) * np.cos(snap.heading_error[on])
+                st.z[on] = track.elevation_at(snap.s[on])
 
     # -- step --------------------------------------------------------------------------------------------------
 
@@ -455,6 +593,8 @@ class RaceCore:
             elapsed=self.elapsed,
             target_distance=self.target_distance,
             rng=self.rng,
+            lap_length=self._lap_length,
+            track_index=self.track_index,
         )
 
     def _observe(self, ctx: StepContext) -> np.ndarray:
@@ -490,9 +630,9 @@ class RaceCore:
         self.elapsed += self.dt
         self.total_steps += self.n
         self.snap = snapshot(
-            self.track, self.backend.state, hint=before.index, previous=before, window_m=self._window_m
+            self.atlas, self.backend.state, hint=before.index, previous=before, window_m=self._window_m
         )
-        if self.track.has_elevation:
+        if self.atlas.has_elevation:
             self._update_grade(slice(None))
         n = self.n
         if self.fused is not None:
@@ -541,11 +681,13 @@ class RaceCore:
 
     def _completion(self) -> np.ndarray:
         assert self.snap is not None
-        return self.snap.distance / self.track.length
+        return self.snap.distance / self._lap_length
 
     def _running(self, obs: np.ndarray, reward: np.ndarray) -> StepResult:
         """The result of a step where no episode ended (shared read-only flags)."""
-        return StepResult(obs, reward, self._none, self._none, self._no_reason, self._no_lap, self._completion())
+        return StepResult(
+            obs, reward, self._none, self._none, self._no_reason, self._no_lap, self._completion(), self.track_index
+        )
 
     def _ended(self, code: np.ndarray, before: Snapshot, obs: np.ndarray, reward: np.ndarray) -> StepResult:
         """The result of a step where some episodes ended: ``code`` is the index of the termination that ended
@@ -566,6 +708,8 @@ class RaceCore:
         ended = np.flatnonzero(code >= 0)
         reason = self._no_reason.copy()  # object arrays are slow to build with np.where: fill only the ended
         reason[ended] = self._names[code[ended]]
+        if self.atlas.size > 1:  # what track_set.draw=hardness weighs by
+            self.draw.record(self.track_index[ended], self.snap.distance[ended] / self.target_distance[ended])
         return StepResult(
             obs=obs,
             reward=reward,
@@ -574,4 +718,5 @@ class RaceCore:
             reason=reason,
             lap_time=lap_time,
             completion=self._completion(),
+            track=self.track_index.copy(),
         )

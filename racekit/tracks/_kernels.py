@@ -30,7 +30,9 @@ def project_hinted(
     s_vertex: np.ndarray,
     seg_len: np.ndarray,
     heading: np.ndarray,
-    length: float,
+    row_base: np.ndarray,
+    row_count: np.ndarray,
+    row_length: np.ndarray,
     seg_out: np.ndarray,
     s_out: np.ndarray,
     d_out: np.ndarray,
@@ -38,25 +40,32 @@ def project_hinted(
 ) -> None:  # pragma: no cover - compiled
     """Nearest point on the segments within the window of each hint, as (segment, s, d, heading).
 
+    The segments may hold several loops one after the other (a track set's, :class:`~racekit.tracks.atlas
+    .TrackAtlas`): each segment's ``row_base`` and ``row_count`` say where its loop's rows start and how many there
+    are, so the window wraps within the hint's loop; ``row_length`` is that loop's length. One track: 0, N, length.
+
     Args:
         px, py: (n,) points.
         hint: (n,) segment indices.
         table: (5, N) [x0, y0, dx, dy, 1/len^2] per centre segment.
         half: window half-width in segments.
         inside: (N, 2 half + 1) which offsets of the window are within its arc length.
-        s_vertex, seg_len, heading: the track's arrays.
-        length: the track length.
+        s_vertex, seg_len, heading: the track's arrays (``s_vertex``: the arc length of each segment's start within
+            its loop).
+        row_base, row_count, row_length: (N,) per segment, its loop's first row, number of rows and length.
         seg_out, s_out, d_out, heading_out: (n,) outputs, as in :class:`Projection`.
     """
     n_seg = table.shape[1]
     for i in range(px.shape[0]):
         h = hint[i] % n_seg
+        base, count = row_base[h], row_count[h]
+        first = h - base - half  # the window's first offset within the loop
         best = np.inf
         best_j, best_t, best_ex, best_ey = h, 0.0, 0.0, 0.0
         for k in range(2 * half + 1):
             if not inside[h, k]:
                 continue
-            j = (h + k - half) % n_seg
+            j = base + (first + k) % count
             qx = px[i] - table[0, j]
             qy = py[i] - table[1, j]
             t = (qx * table[2, j] + qy * table[3, j]) * table[4, j]
@@ -67,6 +76,7 @@ def project_hinted(
             if d2 < best:
                 best, best_j, best_t, best_ex, best_ey = d2, j, t, ex, ey
         s = s_vertex[best_j] + best_t * seg_len[best_j]
+        length = row_length[best_j]
         if s >= length:
             s -= length
         # The side is the sign of cross(segment, point - foot); the size is |point - foot|.
@@ -90,7 +100,9 @@ def contains(
     seg_dir: np.ndarray,
     edges: np.ndarray,
     neighbours: int,
-    length: float,
+    row_base: np.ndarray,
+    row_count: np.ndarray,
+    row_length: np.ndarray,
     out: np.ndarray,
     missed: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
@@ -98,15 +110,16 @@ def contains(
 
     Args:
         edges: (2, 4, N) per side (0 left, 1 right) [x0, y0, bx, by] of each edge segment.
+        row_base, row_count, row_length: per segment, its loop's rows and length (see :func:`project_hinted`).
         out: (n,) result.
         missed: (n,) set where no nearby edge segment was met (the caller falls back to interpolated widths).
     """
-    n_seg = seg_dir.shape[0]
     for i in range(px.shape[0]):
         j = seg[i]
+        base, count = row_base[j], row_count[j]
         ds = s_proj[i] - s_vertex[j]
         if ds < 0.0:
-            ds += length
+            ds += row_length[j]
         ds = min(ds, seg_len[j])
         dist = abs(d[i])
         missed[i] = False
@@ -120,7 +133,7 @@ def contains(
         foot_y = py[i] - ry * dist
         reach = np.inf
         for k in range(-neighbours, neighbours + 1):
-            e = (j + k) % n_seg
+            e = base + (j - base + k) % count
             ax = edges[side, 0, e] - foot_x
             ay = edges[side, 1, e] - foot_y
             bx = edges[side, 2, e]
@@ -153,7 +166,9 @@ def follow(
     s_vertex: np.ndarray,
     seg_len: np.ndarray,
     heading: np.ndarray,
-    length: float,
+    row_base: np.ndarray,
+    row_count: np.ndarray,
+    row_length: np.ndarray,
     centre: np.ndarray,
     seg_dir: np.ndarray,
     edges: np.ndarray,
@@ -172,17 +187,20 @@ def follow(
         seg_out, on_out, missed: (n,) segment, on road, on-road test fell back to interpolated widths.
     """
     project_hinted(
-        px, py, hint, table, half, inside, s_vertex, seg_len, heading, length, seg_out, out[0], out[1], out[2]
-    )
+        px, py, hint, table, half, inside, s_vertex, seg_len, heading, row_base, row_count, row_length, seg_out,
+        out[0], out[1], out[2],
+    )  # fmt: skip
     contains(
-        px, py, seg_out, out[0], out[1], s_vertex, seg_len, centre, seg_dir, edges, neighbours, length, on_out, missed
-    )
+        px, py, seg_out, out[0], out[1], s_vertex, seg_len, centre, seg_dir, edges, neighbours, row_base, row_count,
+        row_length, on_out, missed,
+    )  # fmt: skip
     for i in range(px.shape[0]):
         err: float = _wrap_angle(yaw[i] - out[2, i])
         out[3, i] = err
         # v . t_hat (thesis eq. 8): the body-frame velocity rotated by the heading error.
         out[4, i] = vx[i] * math.cos(err) - vy[i] * math.sin(err)
         out[5, i] = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
+        length = row_length[seg_out[i]]  # the car's loop (the hint kept it on it)
         ds = (out[0, i] - prev_s[i] + 0.5 * length) % length - 0.5 * length
         out[6, i] = prev_distance[i] + ds
 
@@ -203,7 +221,9 @@ def follow_parallel(
     s_vertex: np.ndarray,
     seg_len: np.ndarray,
     heading: np.ndarray,
-    length: float,
+    row_base: np.ndarray,
+    row_count: np.ndarray,
+    row_length: np.ndarray,
     centre: np.ndarray,
     seg_dir: np.ndarray,
     edges: np.ndarray,
@@ -224,8 +244,9 @@ def follow_parallel(
         if lo < hi:
             follow(
                 px[lo:hi], py[lo:hi], yaw[lo:hi], vx[lo:hi], vy[lo:hi], hint[lo:hi], prev_s[lo:hi],
-                prev_distance[lo:hi], table, half, inside, s_vertex, seg_len, heading, length, centre, seg_dir,
-                edges, neighbours, out[:, lo:hi], seg_out[lo:hi], on_out[lo:hi], missed[lo:hi],
+                prev_distance[lo:hi], table, half, inside, s_vertex, seg_len, heading, row_base, row_count,
+                row_length, centre, seg_dir, edges, neighbours, out[:, lo:hi], seg_out[lo:hi], on_out[lo:hi],
+                missed[lo:hi],
             )  # fmt: skip
 
 
@@ -286,7 +307,9 @@ def follow_rows(
     s_vertex: np.ndarray,
     seg_len: np.ndarray,
     heading: np.ndarray,
-    length: float,
+    row_base: np.ndarray,
+    row_count: np.ndarray,
+    row_length: np.ndarray,
     centre: np.ndarray,
     seg_dir: np.ndarray,
     edges: np.ndarray,
@@ -317,8 +340,8 @@ def follow_rows(
     seg = np.empty(k, dtype=np.int64)
     on = np.empty(k, dtype=np.bool_)
     follow(
-        gx, gy, gyaw, gvx, gvy, hint, zeros, zeros, table, half, inside, s_vertex, seg_len, heading, length, centre,
-        seg_dir, edges, neighbours, out, seg, on, missed,
+        gx, gy, gyaw, gvx, gvy, hint, zeros, zeros, table, half, inside, s_vertex, seg_len, heading, row_base,
+        row_count, row_length, centre, seg_dir, edges, neighbours, out, seg, on, missed,
     )  # fmt: skip
     x_o, y_o, yaw_o, speed_o, cls_o, s_o, d_o, err_o, dist_o, damage_o = snap_f
     for r in range(k):

@@ -14,6 +14,7 @@ Conventions:
 
 from __future__ import annotations
 
+import copy
 import re
 from dataclasses import dataclass
 
@@ -60,6 +61,11 @@ class Projection:
     d: np.ndarray
     index: np.ndarray
     heading: np.ndarray
+
+
+#: A hinted search's half-width, m of arc length: one for every loop, one per loop of an atlas, or None (5 % of the
+#: loop's length).
+WindowArg = float | tuple[float | None, ...] | None
 
 
 @dataclass(frozen=True)
@@ -219,7 +225,160 @@ def _interp_periodic(s: np.ndarray, knots: np.ndarray, values: np.ndarray, lengt
     return np.asarray(np.interp(np.mod(s, length), knots, values, period=length))
 
 
-class Track:
+class Loops:
+    """The compiled projection over closed loops of centre segments, shared by one :class:`Track` and a track set's
+    :class:`~racekit.tracks.atlas.TrackAtlas` (its tracks side by side in one plane): the kernels see one set of
+    arrays, and each segment's loop (its first row, its number of rows and its length) keeps a search, a wrap and an
+    arc length inside the loop the car drives. A track is an atlas of one loop; nothing is branched on that.
+
+    A subclass sets the arrays below and :meth:`_window`, :meth:`_width_fallback`.
+    """
+
+    centre: np.ndarray  # (R, 2) segment starts, m
+    seg_len: np.ndarray  # (R,) m
+    seg_dir: np.ndarray  # (R, 2) unit tangents
+    heading: np.ndarray  # (R,) rad
+    _table: np.ndarray  # (5, R) [x0, y0, dx, dy, 1/len^2]
+    _s_start: np.ndarray  # (R,) or (R + 1,) arc length of each segment's start within its loop, m
+    _edge_table: np.ndarray  # (2, 4, R) per side [x0, y0, bx, by]
+    _row_base: np.ndarray  # (R,) int64: the first row of each segment's loop
+    _row_count: np.ndarray  # (R,) int64: the rows of that loop
+    _row_length: np.ndarray  # (R,) float64: that loop's length, m
+
+    @property
+    def row_base(self) -> np.ndarray:
+        """``(R,)`` int64: the first row of each segment's loop."""
+        return self._row_base
+
+    @property
+    def row_count(self) -> np.ndarray:
+        """``(R,)`` int64: the number of rows of each segment's loop."""
+        return self._row_count
+
+    @property
+    def row_length(self) -> np.ndarray:
+        """``(R,)``: the length of each segment's loop, m."""
+        return self._row_length
+
+    def _window(self, window_m: WindowArg) -> _Window:
+        raise NotImplementedError
+
+    def _width_fallback(
+        self, s: np.ndarray, d: np.ndarray, on_road: np.ndarray, missed: np.ndarray, seg: np.ndarray
+    ) -> None:
+        raise NotImplementedError
+
+    def project_xy(self, x: np.ndarray, y: np.ndarray, hint: np.ndarray, window_m: WindowArg = None) -> Projection:
+        """:meth:`project` with a hint, for coordinates given as two (n,) arrays (compiled; the env's hot path)."""
+        n = len(x)
+        if np.shape(hint) != (n,):
+            raise ValueError(f"hint must have shape ({n},), got {np.shape(hint)}")
+        win = self._window(window_m)
+        seg, s, d, heading = np.empty(n, dtype=np.intp), np.empty(n), np.empty(n), np.empty(n)
+        _kernels.project_hinted(
+            np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
+            np.asarray(hint, dtype=np.int64), self._table, win.half, win.inside, self._s_start, self.seg_len,
+            self.heading, self._row_base, self._row_count, self._row_length, seg, s, d, heading,
+        )  # fmt: skip
+        return Projection(s=s, d=d, index=seg, heading=heading)
+
+    def follow_arrays(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        vx: np.ndarray,
+        vy: np.ndarray,
+        hint: np.ndarray,
+        prev_s: np.ndarray,
+        prev_distance: np.ndarray,
+        window_m: WindowArg = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One compiled call for what an env needs each step, as raw arrays (its hot path, no :class:`Projection`):
+        the hinted :meth:`project_xy`, :meth:`contains_xy`, the heading error, the speed along the centre line, the
+        speed and the distance driven.
+
+        Args:
+            x, y, yaw: (n,) pose, m and rad.
+            vx, vy: (n,) body-frame velocity, m/s.
+            hint, prev_s, prev_distance: (n,) the previous step's segment, arc position and distance driven.
+            window_m: see :meth:`project`.
+
+        Returns:
+            ``(7, n)`` rows s, d, heading, heading error, speed along the centre line, speed, distance; ``(n,)``
+            segment indices; ``(n,)`` on road.
+        """
+        n = len(x)
+        win = self._window(window_m)
+        out = np.empty((7, n))
+        seg, on_road, missed = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+        f64 = np.float64
+        # Across the cores for big batches (thread start-up costs more than it saves below that).
+        parallel = n >= _PARALLEL_FROM
+        (_kernels.follow_parallel if parallel else _kernels.follow)(
+            np.ascontiguousarray(x, dtype=f64), np.ascontiguousarray(y, dtype=f64),
+            np.ascontiguousarray(yaw, dtype=f64), np.ascontiguousarray(vx, dtype=f64),
+            np.ascontiguousarray(vy, dtype=f64), np.asarray(hint, dtype=np.int64), prev_s, prev_distance,
+            self._table, win.half, win.inside, self._s_start, self.seg_len, self.heading, self._row_base,
+            self._row_count, self._row_length, self.centre,
+            self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS, out, seg, on_road, missed,
+            *((numba.get_num_threads(),) if parallel else ()),
+        )  # fmt: skip
+        self._width_fallback(out[0], out[1], on_road, missed, seg)
+        return out, seg, on_road
+
+    def follow_rows(
+        self,
+        rows: np.ndarray,
+        state: tuple[np.ndarray, ...],
+        hint: np.ndarray,
+        window_m: WindowArg,
+        into: tuple[np.ndarray, ...],
+    ) -> None:
+        """:meth:`follow_arrays` for cars ``rows`` starting an episode (distance 0), read from and written to the rows
+        ``rows`` of whole-batch arrays in one compiled call (the env's resets).
+
+        Args:
+            rows: (k,) the cars.
+            state: (n,) x, y, yaw, vx, vy, damage of the whole batch.
+            hint: (k,) the cars' start segments.
+            window_m: see :meth:`project`.
+            into: (n,) x, y, yaw, speed, centreline speed, s, d, heading error, distance, damage (float64), segment
+                index (int64), on road (bool), written at ``rows``.
+        """
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        win = self._window(window_m)
+        missed = np.empty(rows.shape[0], dtype=np.bool_)
+        _kernels.follow_rows(
+            rows, state[0], state[1], state[2], state[3], state[4], state[5],
+            np.ascontiguousarray(hint, dtype=np.int64), self._table, win.half, win.inside, self._s_start,
+            self.seg_len, self.heading, self._row_base, self._row_count, self._row_length, self.centre, self.seg_dir,
+            self._edge_table, _EDGE_NEIGHBOURS,
+            into[:10], into[10], into[11], missed,
+        )  # fmt: skip
+        if np.count_nonzero(missed):
+            where = rows[missed]
+            on_road = into[11][where]
+            every = np.ones(where.shape[0], dtype=np.bool_)
+            self._width_fallback(into[5][where], into[6][where], on_road, every, into[10][where])
+            into[11][where] = on_road
+
+    def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
+        """:meth:`contains` for coordinates given as two (n,) arrays and their projection (compiled)."""
+        proj = projection
+        n = len(x)
+        out, missed = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+        _kernels.contains(
+            np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
+            proj.index.astype(np.int64, copy=False), proj.s, proj.d, self._s_start, self.seg_len, self.centre,
+            self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS, self._row_base, self._row_count, self._row_length, out,
+            missed,
+        )  # fmt: skip
+        self._width_fallback(proj.s, proj.d, out, missed, proj.index)
+        return out
+
+
+class Track(Loops):
     """A closed road: centre line, left/right edges, optional elevation, and the projection onto it.
 
     Args:
@@ -422,6 +581,11 @@ class Track:
         self.heading = np.arctan2(seg[:, 1], seg[:, 0])
         self.s = np.concatenate([[0.0], np.cumsum(self.seg_len)])
         self.length = float(self.s[-1])
+        # One loop (see Loops): every segment's loop starts at row 0, has all N rows and this length.
+        n = len(c)
+        self._s_start = self.s
+        self._row_base, self._row_count = np.zeros(n, dtype=np.int64), np.full(n, n, dtype=np.int64)
+        self._row_length = np.full(n, self.length)
         # Per-segment table [x0, y0, dx, dy, 1/len^2], one contiguous row per field, for the projection.
         self._table = np.ascontiguousarray(np.stack([c[:, 0], c[:, 1], seg[:, 0], seg[:, 1], self.seg_len**-2.0]))
 
@@ -451,8 +615,11 @@ class Track:
 
     # ------------------------------------------------------------------ projection
 
-    def _window(self, window_m: float | None) -> _Window:
-        """Tables for a hinted search over the segments within ``window_m`` of arc length of the hint."""
+    def _window(self, window_m: WindowArg) -> _Window:
+        """Tables for a hinted search over the segments within ``window_m`` of arc length of the hint (a tuple: the
+        one-track atlas's, of one entry)."""
+        if isinstance(window_m, tuple):
+            (window_m,) = window_m
         cached = self._windows.get(window_m)
         if cached is not None:
             return cached
@@ -513,20 +680,6 @@ class Track:
         cross = seg_dir[:, 0] * ey - seg_dir[:, 1] * ex
         d = np.copysign(np.hypot(ex, ey), cross)
         return Projection(s=s, d=d, index=seg, heading=self.heading[seg])
-
-    def project_xy(self, x: np.ndarray, y: np.ndarray, hint: np.ndarray, window_m: float | None = None) -> Projection:
-        """:meth:`project` with a hint, for coordinates given as two (n,) arrays (compiled; the env's hot path)."""
-        n = len(x)
-        if np.shape(hint) != (n,):
-            raise ValueError(f"hint must have shape ({n},), got {np.shape(hint)}")
-        win = self._window(window_m)
-        seg, s, d, heading = np.empty(n, dtype=np.intp), np.empty(n), np.empty(n), np.empty(n)
-        _kernels.project_hinted(
-            np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
-            np.asarray(hint, dtype=np.int64), self._table, win.half, win.inside, self.s, self.seg_len, self.heading,
-            self.length, seg, s, d, heading,
-        )  # fmt: skip
-        return Projection(s=s, d=d, index=seg, heading=heading)
 
     @staticmethod
     def _nearest(
@@ -643,100 +796,12 @@ class Track:
         proj = self.project(pts) if projection is None else projection
         return self.contains_xy(pts[:, 0], pts[:, 1], proj)
 
-    def follow_arrays(
-        self,
-        x: np.ndarray,
-        y: np.ndarray,
-        yaw: np.ndarray,
-        vx: np.ndarray,
-        vy: np.ndarray,
-        hint: np.ndarray,
-        prev_s: np.ndarray,
-        prev_distance: np.ndarray,
-        window_m: float | None = None,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One compiled call for what an env needs each step, as raw arrays (its hot path, no :class:`Projection`):
-        the hinted :meth:`project_xy`, :meth:`contains_xy`, the heading error, the speed along the centre line, the
-        speed and the distance driven.
-
-        Args:
-            x, y, yaw: (n,) pose, m and rad.
-            vx, vy: (n,) body-frame velocity, m/s.
-            hint, prev_s, prev_distance: (n,) the previous step's segment, arc position and distance driven.
-            window_m: see :meth:`project`.
-
-        Returns:
-            ``(7, n)`` rows s, d, heading, heading error, speed along the centre line, speed, distance; ``(n,)``
-            segment indices; ``(n,)`` on road.
-        """
-        n = len(x)
-        win = self._window(window_m)
-        out = np.empty((7, n))
-        seg, on_road, missed = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
-        f64 = np.float64
-        # Across the cores for big batches (thread start-up costs more than it saves below that).
-        parallel = n >= _PARALLEL_FROM
-        (_kernels.follow_parallel if parallel else _kernels.follow)(
-            np.ascontiguousarray(x, dtype=f64), np.ascontiguousarray(y, dtype=f64),
-            np.ascontiguousarray(yaw, dtype=f64), np.ascontiguousarray(vx, dtype=f64),
-            np.ascontiguousarray(vy, dtype=f64), np.asarray(hint, dtype=np.int64), prev_s, prev_distance,
-            self._table, win.half, win.inside, self.s, self.seg_len, self.heading, self.length, self.centre,
-            self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS, out, seg, on_road, missed,
-            *((numba.get_num_threads(),) if parallel else ()),
-        )  # fmt: skip
-        self._width_fallback(out[0], out[1], on_road, missed)
-        return out, seg, on_road
-
-    def follow_rows(
-        self,
-        rows: np.ndarray,
-        state: tuple[np.ndarray, ...],
-        hint: np.ndarray,
-        window_m: float | None,
-        into: tuple[np.ndarray, ...],
+    def _width_fallback(
+        self, s: np.ndarray, d: np.ndarray, on_road: np.ndarray, missed: np.ndarray, seg: np.ndarray
     ) -> None:
-        """:meth:`follow_arrays` for cars ``rows`` starting an episode (distance 0), read from and written to the rows
-        ``rows`` of whole-batch arrays in one compiled call (the env's resets).
-
-        Args:
-            rows: (k,) the cars.
-            state: (n,) x, y, yaw, vx, vy, damage of the whole batch.
-            hint: (k,) the cars' start segments.
-            window_m: see :meth:`project`.
-            into: (n,) x, y, yaw, speed, centreline speed, s, d, heading error, distance, damage (float64), segment
-                index (int64), on road (bool), written at ``rows``.
-        """
-        rows = np.ascontiguousarray(rows, dtype=np.int64)
-        win = self._window(window_m)
-        missed = np.empty(rows.shape[0], dtype=np.bool_)
-        _kernels.follow_rows(
-            rows, state[0], state[1], state[2], state[3], state[4], state[5],
-            np.ascontiguousarray(hint, dtype=np.int64), self._table, win.half, win.inside, self.s, self.seg_len,
-            self.heading, self.length, self.centre, self.seg_dir, self._edge_table, _EDGE_NEIGHBOURS,
-            into[:10], into[10], into[11], missed,
-        )  # fmt: skip
-        if np.count_nonzero(missed):
-            where = rows[missed]
-            on_road = into[11][where]
-            self._width_fallback(into[5][where], into[6][where], on_road, np.ones(where.shape[0], dtype=np.bool_))
-            into[11][where] = on_road
-
-    def contains_xy(self, x: np.ndarray, y: np.ndarray, projection: Projection) -> np.ndarray:
-        """:meth:`contains` for coordinates given as two (n,) arrays and their projection (compiled)."""
-        proj = projection
-        n = len(x)
-        out, missed = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
-        _kernels.contains(
-            np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y, dtype=np.float64),
-            proj.index.astype(np.int64, copy=False), proj.s, proj.d, self.s, self.seg_len, self.centre, self.seg_dir,
-            self._edge_table, _EDGE_NEIGHBOURS, self.length, out, missed,
-        )  # fmt: skip
-        self._width_fallback(proj.s, proj.d, out, missed)
-        return out
-
-    def _width_fallback(self, s: np.ndarray, d: np.ndarray, on_road: np.ndarray, missed: np.ndarray) -> None:
         """Where the compiled edge test met no nearby edge segment (only with odd geometry), judge ``on_road`` by
-        the interpolated vertex widths at arc positions ``s`` and offsets ``d`` instead, in place."""
+        the interpolated vertex widths at arc positions ``s`` and offsets ``d`` instead, in place (``seg``, the
+        segments, is for an atlas of several loops)."""
         if np.count_nonzero(missed):  # several times cheaper than .any() on small arrays
             w_left, w_right = self.widths_at(s[missed])
             on_road[missed] = np.abs(d[missed]) <= np.where(d[missed] >= 0.0, w_left, w_right)
@@ -771,6 +836,39 @@ class Track:
         period = len(raw) - 1 if closed else len(raw)
         track.raw_index = ((len(raw) - 1 - rows) if closed else (len(raw) - rows)) % period
         return track
+
+    def translated(self, dx: float, dy: float) -> Track:
+        """The same track moved by ``(dx, dy)`` metres: its positions shifted, everything measured along it (arc
+        lengths, headings, widths, curvature, projection windows) shared with this one; ``self`` where both are 0.
+
+        A track set lays its tracks side by side in one plane this way (:class:`~racekit.tracks.atlas.TrackAtlas`).
+        """
+        if dx == 0.0 and dy == 0.0:
+            return self
+        moved = copy.copy(self)
+        shift = np.array([dx, dy])
+
+        def frozen(arr: np.ndarray) -> np.ndarray:
+            arr.setflags(write=False)
+            return arr
+
+        moved.centre = frozen(self.centre + shift)
+        moved.left_edge = frozen(self.left_edge + shift)
+        moved.right_edge = frozen(self.right_edge + shift)
+        moved.edge_segments = frozen(self.edge_segments + np.tile(shift, 2))
+        moved.waypoints_raw = frozen(self.waypoints_raw + shift)
+        if self.borders_raw is not None:
+            moved.borders_raw = frozen(self.borders_raw + np.tile(shift, 2))
+        moved.polygon = shapely.transform(self.polygon, lambda xy: xy + shift)
+        table = self._table.copy()
+        table[0] += dx
+        table[1] += dy
+        moved._table = table
+        edge_table = self._edge_table.copy()
+        edge_table[:, 0] += dx
+        edge_table[:, 1] += dy
+        moved._edge_table = edge_table
+        return moved
 
     def __repr__(self) -> str:
         return (
