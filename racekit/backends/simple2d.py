@@ -450,7 +450,18 @@ class Simple2DBackend:
         self._objects = packed
         self._contact = contact
 
-    def place(self, index: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray) -> None:
+    def place(
+        self,
+        index: np.ndarray,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        speed: np.ndarray,
+        segment: np.ndarray | None = None,
+    ) -> None:
+        """Put cars ``index`` at rest but for ``speed`` along their heading; ``segment``: their centre segments
+        (rows of a track set's atlas, whose tracks overlap in the plane), where the walls start following them
+        (default: found by projecting the positions)."""
         st = self.state
         if (
             not self._walls.shape[1]
@@ -476,7 +487,9 @@ class Simple2DBackend:
         st.gear[index] = gear
         st.rpm[index] = np.maximum(speed * self._rpm_per_mps * self._ratios[gear - 1], self.vehicle.engine.idle_rpm)
         st.wheel_speed[index] = speed
-        if self._walls.shape[1]:
+        if self._walls.shape[1] and segment is not None:
+            self._wall_seg[index] = segment
+        elif self._walls.shape[1]:
             xy = np.stack([np.atleast_1d(st.x[index]), np.atleast_1d(st.y[index])], axis=1)
             self._wall_seg[index] = self._geometry.project(xy).index
 

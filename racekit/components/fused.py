@@ -62,7 +62,7 @@ from typing import Any, TypeVar
 import numba
 import numpy as np
 
-from racekit.sensors.lidar import PARALLEL_FROM_RAYS, LidarGrid, cast_car
+from racekit.sensors.lidar import PARALLEL_FROM_RAYS, GridSet, LidarGrid, cast_car
 
 _T = TypeVar("_T")
 
@@ -200,18 +200,20 @@ def _pack_electrics(state: Any) -> tuple[np.ndarray, ...]:
     return s.pitch, s.rpm, s.gear, s.throttle, s.brake, s.steer, s.wheel_speed, s.vx, s.vy, s.yaw_rate
 
 
-# Rows of ``lidar``, the LiDAR's grid and rays (:func:`~racekit.sensors.lidar.cast_car`'s arguments).
+# Rows of ``lidar``, the LiDAR's grids and rays (:func:`~racekit.sensors.lidar.cast_car`'s arguments): one grid per
+# track of a set (:class:`~racekit.sensors.lidar.GridSet`), the (T,) arrays indexed by the car's track.
 LIDAR_SEGMENTS = 0  # (M, 4) edge segments
-LIDAR_CELL_START = 1  # the grid's CSR lists
+LIDAR_CELL_START = 1  # the grids' CSR lists; track k's starts are CELL_START[START_BASE[k] : START_BASE[k + 1]]
 LIDAR_CELL_ITEMS = 2
-LIDAR_ORIGIN_X = 3  # m
+LIDAR_ORIGIN_X = 3  # (T,) m
 LIDAR_ORIGIN_Y = 4
-LIDAR_CELL_SIZE = 5  # m
-LIDAR_NX = 6  # cells along x
+LIDAR_CELL_SIZE = 5  # (T,) m
+LIDAR_NX = 6  # (T,) cells along x
 LIDAR_NY = 7
 LIDAR_COS = 8  # (R,) cos and sin of the ray angles relative to the heading (R = 0: no LiDAR)
 LIDAR_SIN = 9
 LIDAR_RANGE = 10  # m
+LIDAR_START_BASE = 11  # (T + 1,) int64
 
 # Rows of ``ahead``, the track-ahead block's table and reach (:class:`FusedAhead`); per track of a set, the
 # (T,) arrays (one entry for one track).
@@ -285,14 +287,14 @@ class FusedLidar:
     .cast_rays` and the component compute it.
 
     Args:
-        grid: the track's bucketed edges (a track set's: every track's, side by side).
+        grid: the track's bucketed edges (a track set's: each track's).
         angles: ``(R,)`` ray angles relative to the heading, rad.
         range_m: maximum range, m.
         scale: multiplies the distances.
         per_track: the scale on each track of a set (None: ``scale`` on every one).
     """
 
-    grid: LidarGrid
+    grid: GridSet
     angles: np.ndarray
     range_m: float
     scale: float
@@ -465,7 +467,7 @@ class FusedPlan:
             np.stack(_in_row_order({BOUND_LOW: low, BOUND_HIGH: high})), dtype=np.float32
         )
         if lidar is None:
-            grid = LidarGrid(np.array([[0.0, 0.0, 1.0, 0.0]]))
+            grid = GridSet([LidarGrid(np.array([[0.0, 0.0, 1.0, 0.0]]))] * n_tracks)
             angles, range_m = np.zeros(0), 0.0
         else:
             grid, angles, range_m = lidar.grid, lidar.angles, float(lidar.range_m)
@@ -474,8 +476,8 @@ class FusedPlan:
         self.parallel = n * max(angles.shape[0], 1) >= PARALLEL_FROM_RAYS
         self._lidar = _in_row_order({
             LIDAR_SEGMENTS: grid.segments, LIDAR_CELL_START: grid.cell_start, LIDAR_CELL_ITEMS: grid.cell_items,
-            LIDAR_ORIGIN_X: float(grid.origin[0]), LIDAR_ORIGIN_Y: float(grid.origin[1]),
-            LIDAR_CELL_SIZE: grid.cell_size, LIDAR_NX: grid.nx, LIDAR_NY: grid.ny,
+            LIDAR_ORIGIN_X: grid.origin_x, LIDAR_ORIGIN_Y: grid.origin_y,
+            LIDAR_CELL_SIZE: grid.cell_size, LIDAR_NX: grid.nx, LIDAR_NY: grid.ny, LIDAR_START_BASE: grid.start_base,
             LIDAR_COS: np.ascontiguousarray(np.cos(angles)), LIDAR_SIN: np.ascontiguousarray(np.sin(angles)),
             LIDAR_RANGE: range_m,
         })  # fmt: skip
@@ -631,10 +633,13 @@ def _observe_car(
     m = _track_of(i, cars, tables)
     cos_a = lidar[LIDAR_COS]
     if cos_a.shape[0] > 0:
+        # The car's own track's grid (the tracks of a set overlap in the plane).
+        first, last = lidar[LIDAR_START_BASE][m], lidar[LIDAR_START_BASE][m + 1]
         cast_car(
-            i, lidar[LIDAR_SEGMENTS], lidar[LIDAR_CELL_START], lidar[LIDAR_CELL_ITEMS], lidar[LIDAR_ORIGIN_X],
-            lidar[LIDAR_ORIGIN_Y], lidar[LIDAR_CELL_SIZE], lidar[LIDAR_NX], lidar[LIDAR_NY], cars[CAR_X], cars[CAR_Y],
-            cars[CAR_YAW], cos_a, lidar[LIDAR_SIN], lidar[LIDAR_RANGE], scratch,
+            i, lidar[LIDAR_SEGMENTS], lidar[LIDAR_CELL_START][first:last], lidar[LIDAR_CELL_ITEMS],
+            lidar[LIDAR_ORIGIN_X][m], lidar[LIDAR_ORIGIN_Y][m], lidar[LIDAR_CELL_SIZE][m], lidar[LIDAR_NX][m],
+            lidar[LIDAR_NY][m], cars[CAR_X], cars[CAR_Y], cars[CAR_YAW], cos_a, lidar[LIDAR_SIN], lidar[LIDAR_RANGE],
+            scratch,
         )  # fmt: skip
     for c in range(tables[TABLE_N_COLUMNS]):
         src = ops[OPS_SOURCE, c]

@@ -18,7 +18,7 @@ from racekit.components import fused as fz
 from racekit.components.context import StepContext, World
 from racekit.core.registry import Params, Registry
 from racekit.sensors.camera import Camera, CameraModel, TrackTexture
-from racekit.sensors.lidar import LidarGrid, cast_objects, cast_rays
+from racekit.sensors.lidar import GridSet, LidarGrid, cast_objects, cast_rays
 from racekit.tracks import Track
 from racekit.tracks.atlas import TrackAtlas
 
@@ -220,14 +220,15 @@ def _track_index(ctx: StepContext, atlas: TrackAtlas) -> np.ndarray:
 def lidar(params: LidarParams, world: World) -> ObservationComponent:
     """Distances to the track edges, and to the objects where there are any, along evenly spread rays, m.
 
-    With a track set the rays are cast against every track's edges at once (the tracks lie far enough apart that
-    a ray never reaches another), and each car's distances are normalised by its own track's width, as a run on
-    that track alone normalises them; the upper bound is the largest of the tracks'."""
+    With a track set each car casts against its own track's edges and its distances are normalised by its own
+    track's width, as a run on that track alone casts and normalises them; the upper bound is the largest of the
+    tracks'."""
     atlas = world.tracks
-    # One grid per env, whatever its number of LiDARs (the fused step casts against a single grid).
-    grid = world.shared.get("lidar_grid")
-    if grid is None:
-        grid = world.shared["lidar_grid"] = LidarGrid(atlas.edge_segments)
+    # One grid per track and env, whatever its number of LiDARs (the fused step casts against a single set).
+    grids = world.shared.get("lidar_grids")
+    if grids is None:
+        grids = world.shared["lidar_grids"] = GridSet([LidarGrid(m.edge_segments) for m in atlas.members])
+        world.shared["lidar_grid"] = grids.grids[0]  # the first track's, as before sets
     half = math.radians(params.fov_deg) / 2.0
     # A full circle would cast its first and last ray in the same direction.
     if params.fov_deg >= 360.0:
@@ -243,7 +244,10 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
 
     def fn(ctx: StepContext) -> np.ndarray:
         a = ctx.after
-        dist = cast_rays(grid, a.x, a.y, a.yaw, angles, params.range_m)
+        if per_car is None:
+            dist = cast_rays(grids.grids[0], a.x, a.y, a.yaw, angles, params.range_m)
+        else:  # each car against its own track's grid
+            dist = grids.cast(_track_index(ctx, atlas), a.x, a.y, a.yaw, angles, params.range_m)
         if objects is not None:  # each car sees its own world's objects as they stand after the step
             rows = objects.packed if ctx.cars is None else objects.packed[ctx.cars]
             cast_objects(a.x, a.y, a.yaw, angles, rows, params.range_m, dist)
@@ -253,7 +257,7 @@ def lidar(params: LidarParams, world: World) -> ObservationComponent:
 
     # Noise is drawn from the env's numpy generator, which a compiled kernel cannot share: noisy LiDARs run fn.
     by_track = ks if per_car is not None else None
-    fused = fz.FusedLidar(grid, angles, params.range_m, k, by_track) if params.noise_std_m == 0.0 else None
+    fused = fz.FusedLidar(grids, angles, params.range_m, k, by_track) if params.noise_std_m == 0.0 else None
     return ObservationComponent(np.zeros(params.rays), np.full(params.rays, params.range_m * max(ks)), fn, fused)
 
 

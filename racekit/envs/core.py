@@ -48,11 +48,6 @@ def build_tracks(spec: ExperimentSpec) -> list[Track]:
     return [TRACKS.get(member.type).factory(member.params) for member in spec.track_set.members]
 
 
-def sensor_reach(spec: ExperimentSpec) -> float:
-    """The farthest any observation component of ``spec`` sees, m (its LiDARs' longest ``range_m``; 0 without)."""
-    return max([float(getattr(c.params, "range_m", 0.0) or 0.0) for c in spec.observation.values()] + [0.0])
-
-
 def track_name(spec: ExperimentSpec) -> str | None:
     """The track as a user names it within its type (the circuit, the route or the file), None where the type is
     the whole name (``oval``, ``generated``).
@@ -143,11 +138,12 @@ class RaceCore:
         self.tracks: list[Track] = list(tracks)
         self.track = self.tracks[0]
         #: Each track's name as ``spec.track_set.tracks`` gives it (one track: its type), for ``info["track"]``.
-        self.track_names = [name for name, _ in spec.per_track()]
+        # A prebuilt `track` of a set's spec is its first (an evaluation lap on it): the core then drives it alone.
+        self.track_names = [name for name, _ in spec.per_track()][: len(self.tracks)]
         if len(self.tracks) > 1:
             check_set_support(spec, self._sources(spec))
-        #: The tracks side by side in one plane: what the cars are projected on, cast against and walled in by.
-        self.atlas = TrackAtlas(self.tracks, sensor_reach(spec))
+        #: The tracks as one geometry: what the cars are projected on and walled in by, each on its own track.
+        self.atlas = TrackAtlas(self.tracks)
         self.vehicle = spec.vehicle
         self.dt = 1.0 / spec.env.action_hz
         #: Every car's obstacles and bot cars (``spec.objects``), None without any: nothing then costs a thing.
@@ -454,7 +450,7 @@ class RaceCore:
         self._finish_place(rows, x, y, yaw, speed, seg0)
 
     def _start_on(self, k: int, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Starts of cars ``idx`` on track ``k``: (x, y, yaw, speed, segment) in the atlas's plane and rows."""
+        """Starts of cars ``idx`` on track ``k``: (x, y, yaw, speed, segment), the segment a row of the atlas."""
         track, rs, count = self.tracks[k], self.random_start, idx.size
         if rs.enabled and rs.from_plan and not self._plans_asked[k]:
             # A core built by hand (gymnasium.make, a notebook) starts where racekit train's would: the limit's plan
@@ -473,10 +469,7 @@ class RaceCore:
             x, y, yaw, speed, seg0 = self._start_on_plan(track, count, plan, rs)
         else:
             x, y, yaw, speed, seg0 = self._start_on_line(track, idx, rs)
-        dx, dy = self.atlas.offsets[k]
-        if dx or dy:  # a set's track away from the origin: into the atlas's plane and rows
-            x, y = x + dx, y + dy
-        return x, y, yaw, speed, seg0 + self.atlas.base[k]
+        return x, y, yaw, speed, seg0 + self.atlas.base[k]  # the track's segment as the atlas's row
 
     def _start_on_line(
         self, track: Track, idx: np.ndarray, rs: RandomStart
@@ -524,16 +517,21 @@ class RaceCore:
     def _finish_place(
         self, idx: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray, seg0: np.ndarray
     ) -> None:
-        """Put cars ``idx`` there (the atlas's plane; ``seg0``: its rows) and start their episodes."""
+        """Put cars ``idx`` there (``seg0``: their start segments, rows of the atlas) and start their episodes."""
         if self.objects is not None:
             self.objects.reset(idx, self.rng)
-        self.backend.place(idx, x, y, yaw, speed)
+        if self.atlas.size == 1:
+            self.backend.place(idx, x, y, yaw, speed)
+        else:  # the set's tracks overlap in the plane: simple2d's walls start from the car's own segment
+            self.backend.place(idx, x, y, yaw, speed, segment=seg0)  # type: ignore[call-arg]
         self.action_map.reset(idx)
         self.steps[idx] = 0
         self.elapsed[idx] = 0.0
         self.target_distance[idx] = self.fraction * self._lap_length[idx]
         if self.snap is None:
-            self.snap = snapshot(self.atlas, self.backend.state, hint=None)
+            # A set's tracks overlap: each car is searched for on its own track only (its first segment a hint).
+            hint = None if self.atlas.size == 1 else self.atlas.base[self.track_index]
+            self.snap = snapshot(self.atlas, self.backend.state, hint=hint)
         # The start's own segment is the hint: a local search, not a global one (and right on a figure-of-eight).
         restart(self.snap, self.atlas, self.backend.state, idx, seg0, self._window_m)
         self._update_grade(idx)

@@ -83,6 +83,7 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
         self.render_size = render_size
         self.metadata = {**self.metadata, "render_fps": spec.env.action_hz}  # frames come one per action
         self._renderer: Any = None
+        self._render_track = 0  # the track of the set the renderer draws
 
     @property
     def track(self) -> Any:
@@ -107,19 +108,22 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
         """A top-down image of the track and the car (``render_mode="rgb_array"``); None without a render mode."""
         if self.render_mode is None:
             return None
-        if self._renderer is None:
+        k = int(self.core.track_index[0])
+        if self._renderer is None or self._render_track != k:
             # matplotlib and Pillow only when frames are asked for: an env that is never rendered starts without them.
             from racekit.envs.render import Renderer
 
             vehicle = self.experiment.vehicle
+            # The car's track where it lies in the set's plane (one track: the track itself).
             self._renderer = Renderer(
-                self.core.track, vehicle.length_m, vehicle.width_m, size=self.render_size,
+                self.core.atlas.members[k], vehicle.length_m, vehicle.width_m, size=self.render_size,
                 max_speed_mps=min(float(vehicle.gearing_top_speed_mps), 60.0),
             )  # fmt: skip
+            self._render_track = k
         snap = self.core.snap
         assert snap is not None
         elapsed, speed = float(self.core.elapsed[0]), float(snap.speed[0])
-        share = float(snap.distance[0] / self.core.track.length)
+        share = float(snap.distance[0] / self.core.atlas.lengths[self.core.track_index[0]])
         text = f"t {elapsed:6.1f} s   {speed * 3.6:5.1f} km/h   lap {share:6.1%}"
         return self._renderer.frame(float(snap.x[0]), float(snap.y[0]), float(snap.yaw[0]), speed, text)
 
@@ -136,14 +140,18 @@ class RaceEnv(gym.Env[np.ndarray, np.ndarray]):
         return result.obs[0], float(result.reward[0]), bool(result.terminated[0]), bool(result.truncated[0]), info
 
     def _info(self) -> dict[str, Any]:
-        """Where the car is: arc position ``s``, ``distance`` driven and lap ``completion``, ``elapsed`` seconds.
-        Everything else (pose, speed, electrics) is in ``env.unwrapped.core``."""
-        snap = self.core.snap
+        """Where the car is: arc position ``s``, ``distance`` driven and lap ``completion``, ``elapsed`` seconds, and
+        the ``track`` it drives (its name in ``track_set.tracks``, the track's type for a one-track run) with its
+        ``track_index`` in the set. Everything else (pose, speed, electrics) is in ``env.unwrapped.core``."""
+        core = self.core
+        snap = core.snap
         assert snap is not None
-        s, distance = snap.s[0], snap.distance[0]
+        s, distance, k = snap.s[0], snap.distance[0], int(core.track_index[0])
         return {
             "s": float(s),
             "distance": float(distance),
-            "completion": float(distance / self.core.track.length),
-            "elapsed": float(self.core.elapsed[0]),
+            "completion": float(distance / core.atlas.lengths[k]),
+            "elapsed": float(core.elapsed[0]),
+            "track": core.track_names[k],
+            "track_index": k,
         }

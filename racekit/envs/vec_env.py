@@ -52,12 +52,17 @@ class RaceVecEnv(VecEnv):
         obs = result.obs
         if done.any():
             idx = np.flatnonzero(done)
+            tracks = result.track if result.track is not None else self.core.track_index
+            names = self.core.track_names
             for i in idx:
+                k = int(tracks[i])
                 infos[i] = {
                     "terminal_observation": obs[i].copy(),
                     "TimeLimit.truncated": bool(result.truncated[i]),
                     "termination": result.reason[i],
                     "completion": float(result.completion[i]),
+                    "track": names[k],  # the episode's track (the car draws its next one at the reset below)
+                    "track_index": k,
                 }
                 if not np.isnan(result.lap_time[i]):
                     infos[i]["lap_time"] = float(result.lap_time[i])

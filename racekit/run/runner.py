@@ -240,14 +240,17 @@ def train(
     env = VecMonitor(raw_env)
     track = raw_env.core.track  # built once: the selection laps and the evaluation drive the same one
     if spec.curriculum.random_start.enabled and spec.curriculum.random_start.from_plan:
-        plan = start_plan_for(spec, track)
-        raw_env.core.set_start_plan(plan)
-        print(
-            f"racekit: training starts on the limit's plan ({len(plan)} points)"
-            if plan is not None
-            else "racekit: no plan of the limit for this backend: training starts on the centre line",
-            flush=True,
-        )
+        # Each track's own plan (a set's members each on their own spec, as their limits are solved and cached).
+        plans = [start_plan_for(alone, t) for (_, alone), t in zip(spec.per_track(), raw_env.core.tracks, strict=True)]
+        raw_env.core.set_start_plans(plans)
+        for (member, _), plan in zip(spec.per_track(), plans, strict=True):
+            where = f" on {member}" if len(plans) > 1 else ""
+            print(
+                f"racekit: training starts on the limit's plan{where} ({len(plan)} points)"
+                if plan is not None
+                else f"racekit: no plan of the limit for this backend{where}: training starts on the centre line",
+                flush=True,
+            )
     model: BaseAlgorithm | None = None
 
     def save_checkpoint(model: BaseAlgorithm, stage: int) -> None:

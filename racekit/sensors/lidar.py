@@ -9,6 +9,7 @@ nearer hit. Cost grows with the distance to the first hit, not with the number o
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numba
 import numpy as np
@@ -47,6 +48,61 @@ class LidarGrid:
         if cached is None or cached[0] is not angles:
             cached = self._directions = (angles, np.cos(angles), np.sin(angles))
         return cached[1], cached[2]
+
+
+class GridSet:
+    """Several tracks' grids as one set of arrays: a track set's cars each cast against their own track's (the
+    tracks overlap in the plane). One grid's set holds that grid's own arrays.
+
+    Args:
+        grids: one grid per track, in the set's order.
+
+    Attributes:
+        segments, cell_start, cell_items: every grid's arrays concatenated, ``cell_items`` numbering the
+            concatenated segments and ``cell_start`` the concatenated items: grid ``k``'s CSR list is
+            ``cell_start[start_base[k] : start_base[k + 1]]``.
+        start_base: ``(T + 1,)`` int64.
+        origin_x, origin_y, cell_size: ``(T,)`` each grid's origin and cell side, m.
+        nx, ny: ``(T,)`` int64 each grid's cells along x and y.
+    """
+
+    def __init__(self, grids: Sequence[LidarGrid]) -> None:
+        self.grids = tuple(grids)
+        if len(self.grids) == 1:
+            only = self.grids[0]
+            self.segments, self.cell_start, self.cell_items = only.segments, only.cell_start, only.cell_items
+        else:
+            seg_base = np.cumsum([0] + [g.segments.shape[0] for g in self.grids])
+            item_base = np.cumsum([0] + [g.cell_items.shape[0] for g in self.grids])
+            self.segments = np.ascontiguousarray(np.concatenate([g.segments for g in self.grids]))
+            self.cell_items = np.concatenate([g.cell_items + b for g, b in zip(self.grids, seg_base, strict=False)])
+            self.cell_start = np.concatenate([g.cell_start + b for g, b in zip(self.grids, item_base, strict=False)])
+        self.start_base = np.cumsum([0] + [g.cell_start.shape[0] for g in self.grids]).astype(np.int64)
+        self.origin_x = np.array([g.origin[0] for g in self.grids])
+        self.origin_y = np.array([g.origin[1] for g in self.grids])
+        self.cell_size = np.array([g.cell_size for g in self.grids])
+        self.nx = np.array([g.nx for g in self.grids], dtype=np.int64)
+        self.ny = np.array([g.ny for g in self.grids], dtype=np.int64)
+
+    def cast(
+        self,
+        track: np.ndarray | None,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        angles: np.ndarray,
+        max_range: float,
+    ) -> np.ndarray:
+        """:func:`cast_rays` of each car against its own track's grid (``track``: ``(N,)`` each car's index into
+        :attr:`grids`; None: the first grid for every car)."""
+        if track is None or len(self.grids) == 1:
+            return cast_rays(self.grids[0], x, y, yaw, angles, max_range)
+        out = np.empty((x.shape[0], angles.shape[0]), dtype=np.float32)
+        for k, grid in enumerate(self.grids):
+            rows = np.flatnonzero(track == k)
+            if rows.size:
+                out[rows] = cast_rays(grid, x[rows], y[rows], yaw[rows], angles, max_range)
+        return out
 
 
 def _bucket(segments: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:

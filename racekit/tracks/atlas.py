@@ -1,11 +1,12 @@
-"""A track set's tracks side by side in one plane, as one set of arrays: :class:`TrackAtlas`.
+"""A track set's tracks as one set of arrays: :class:`TrackAtlas`.
 
-A batch whose cars drive different tracks steps them all in one call, as a batch on one track: each track is moved
-to a region of the plane of its own, so far from the others that no LiDAR ray or wall test of a car on one track can
-reach another, and the tracks' segment arrays are concatenated. The projection kernels (:class:`~racekit.tracks
-.track.Loops`) read, for each segment, where its own loop's rows start, how many there are and the loop's length,
-so a car's hinted search, its wraps and its arc length stay on the loop it drives. The first track stays where it
-is; an atlas of one track holds that track's own arrays (the same values), which is how a one-track run steps.
+A batch whose cars drive different tracks steps them all in one call, as a batch on one track: the tracks' segment
+arrays are concatenated, and the projection kernels (:class:`~racekit.tracks.track.Loops`) read, for each segment,
+where its own loop's rows start, how many there are and the loop's length, so a car's hinted search, its on-road
+test, its wraps and its arc length stay on the loop it drives. Every track keeps its own coordinates (they overlap
+in the plane): a car is measured exactly as on its track alone, and what would see another track (the LiDAR) casts
+against its own track's grid (:class:`~racekit.sensors.lidar.GridSet`). An atlas of one track holds that track's
+own arrays (the same values): that is how a one-track run steps.
 """
 
 from __future__ import annotations
@@ -16,46 +17,31 @@ import numpy as np
 
 from racekit.tracks.track import Loops, Projection, Track, WindowArg, _Window
 
-#: The gap between two tracks of an atlas beyond the farthest sensor reach, m (a car that leaves its road by less
-#: than this still sees nothing of the next track).
-MARGIN_M = 200.0
 # The global search builds an (n, R) table; bigger batches are cut into pieces of about this many elements.
 _GLOBAL_CHUNK = 1 << 20
 
 
 class TrackAtlas(Loops):
-    """Tracks laid out along +x, ``reach_m + MARGIN_M`` apart (bounding box to bounding box), as one geometry.
+    """Tracks as one geometry: their segment rows one after the other, each row knowing its own track.
 
     Args:
         tracks: the tracks, in the set's order (member ``k`` is row block ``k``).
-        reach_m: the farthest any sensor sees, m (the LiDARs' longest range; 0 without one).
 
     Attributes:
-        tracks: the tracks as given.
-        members: each track moved to its place (``tracks[0]`` itself first).
-        offsets: ``(T, 2)`` how far each was moved, m.
+        tracks, members: the tracks as given (the same; ``members`` names them as the atlas's).
         base, count: ``(T,)`` int64, each member's first row and number of rows in the concatenated arrays.
         lengths: ``(T,)`` each member's lap length, m.
         row_member: ``(R,)`` int64, the member of each row.
-        edge_segments: ``(2R, 4)`` every member's edge segments (its left edge's, then its right edge's), placed.
         w_left, w_right: ``(R,)`` the road's widths at each row's vertex, m.
         has_elevation: some member has elevation.
     """
 
-    def __init__(self, tracks: Sequence[Track], reach_m: float = 0.0) -> None:
+    def __init__(self, tracks: Sequence[Track]) -> None:
         if not tracks:
             raise ValueError("an atlas needs at least one track")
         self.tracks = tuple(tracks)
-        gap = float(reach_m) + MARGIN_M
-        members, offsets, right = [], [], 0.0
-        for k, track in enumerate(self.tracks):
-            lo, hi = track.edge_segments[:, 0].min(), track.edge_segments[:, 0].max()
-            dx = 0.0 if k == 0 else float(right + gap - lo)
-            members.append(track.translated(dx, 0.0))
-            offsets.append((dx, 0.0))
-            right = float(hi + dx)
-        self.members = tuple(members)
-        self.offsets = np.array(offsets)
+        members = self.tracks
+        self.members = members
         counts = np.array([len(m.centre) for m in members], dtype=np.int64)
         self.count = counts
         self.base = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
@@ -73,7 +59,6 @@ class TrackAtlas(Loops):
         self._s_start = np.concatenate([m.s[:-1] for m in members])
         self._table = np.ascontiguousarray(np.concatenate([m._table for m in members], axis=1))
         self._edge_table = np.ascontiguousarray(np.concatenate([m._edge_table for m in members], axis=2))
-        self.edge_segments = np.concatenate([m.edge_segments for m in members])
         self.has_elevation = any(m.has_elevation for m in members)
         self._windows: dict[tuple[float | None, ...], _Window] = {}
 
@@ -116,20 +101,36 @@ class TrackAtlas(Loops):
             w_left, w_right = self.members[int(k)].widths_at(s[rows])
             on_road[rows] = np.abs(d[rows]) <= np.where(d[rows] >= 0.0, w_left, w_right)
 
-    def project(self, xy: np.ndarray, hint: np.ndarray | None = None, window_m: WindowArg = None) -> Projection:
-        """:meth:`Track.project` over every member: without a hint, the nearest segment of any member (a car is
-        nearest its own track: the tracks lie far apart); with one, the hinted search within the hint's member."""
+    def project(
+        self,
+        xy: np.ndarray,
+        hint: np.ndarray | None = None,
+        window_m: WindowArg = None,
+        members: np.ndarray | None = None,
+    ) -> Projection:
+        """:meth:`Track.project` over the atlas: with a hint, the hinted search within the hint's member; without
+        one, the nearest segment of each point's member (``members``, ``(n,)``; None: of any member, right for an
+        atlas of one only, since the tracks overlap in the plane)."""
         pts = np.asarray(xy, dtype=np.float64)
         if hint is not None:
             return self.project_xy(pts[:, 0], pts[:, 1], np.asarray(hint), window_m)
         n = len(pts)
         seg, t, ex, ey = np.empty(n, dtype=np.intp), np.empty(n), np.empty(n), np.empty(n)
-        step = max(1, _GLOBAL_CHUNK // len(self.centre))
-        tables = self._table[:, None, :]
-        for lo in range(0, n, step):
-            chunk = pts[lo : lo + step]
-            k, tk, exk, eyk = Track._nearest(chunk[:, 0:1], chunk[:, 1:2], tables)
-            seg[lo : lo + step], t[lo : lo + step], ex[lo : lo + step], ey[lo : lo + step] = k, tk, exk, eyk
+        owners = np.zeros(n, dtype=np.int64) if members is None else np.asarray(members, dtype=np.int64)
+        groups: list[tuple[np.ndarray | slice, slice]] = [(slice(None), slice(None))] if members is None else []
+        for k in range(self.size if members is not None else 0):
+            on = np.flatnonzero(owners == k)
+            if on.size:
+                groups.append((on, slice(int(self.base[k]), int(self.base[k] + self.count[k]))))
+        for rows, block in groups:
+            sub, tables = pts[rows], self._table[:, None, block]
+            first = 0 if block.start is None else block.start
+            step = max(1, _GLOBAL_CHUNK // tables.shape[2])
+            got = [Track._nearest(sub[lo : lo + step, 0:1], sub[lo : lo + step, 1:2], tables)
+                   for lo in range(0, len(sub), step)]  # fmt: skip
+            if got:
+                k_, t_, ex_, ey_ = (np.concatenate(parts) for parts in zip(*got, strict=True))
+                seg[rows], t[rows], ex[rows], ey[rows] = k_ + first, t_, ex_, ey_
         s = self._s_start[seg] + t * self.seg_len[seg]
         length = self._row_length[seg]
         s = np.where(s >= length, s - length, s)

@@ -14,7 +14,6 @@ Conventions:
 
 from __future__ import annotations
 
-import copy
 import re
 from dataclasses import dataclass
 
@@ -836,39 +835,6 @@ class Track(Loops):
         period = len(raw) - 1 if closed else len(raw)
         track.raw_index = ((len(raw) - 1 - rows) if closed else (len(raw) - rows)) % period
         return track
-
-    def translated(self, dx: float, dy: float) -> Track:
-        """The same track moved by ``(dx, dy)`` metres: its positions shifted, everything measured along it (arc
-        lengths, headings, widths, curvature, projection windows) shared with this one; ``self`` where both are 0.
-
-        A track set lays its tracks side by side in one plane this way (:class:`~racekit.tracks.atlas.TrackAtlas`).
-        """
-        if dx == 0.0 and dy == 0.0:
-            return self
-        moved = copy.copy(self)
-        shift = np.array([dx, dy])
-
-        def frozen(arr: np.ndarray) -> np.ndarray:
-            arr.setflags(write=False)
-            return arr
-
-        moved.centre = frozen(self.centre + shift)
-        moved.left_edge = frozen(self.left_edge + shift)
-        moved.right_edge = frozen(self.right_edge + shift)
-        moved.edge_segments = frozen(self.edge_segments + np.tile(shift, 2))
-        moved.waypoints_raw = frozen(self.waypoints_raw + shift)
-        if self.borders_raw is not None:
-            moved.borders_raw = frozen(self.borders_raw + np.tile(shift, 2))
-        moved.polygon = shapely.transform(self.polygon, lambda xy: xy + shift)
-        table = self._table.copy()
-        table[0] += dx
-        table[1] += dy
-        moved._table = table
-        edge_table = self._edge_table.copy()
-        edge_table[:, 0] += dx
-        edge_table[:, 1] += dy
-        moved._edge_table = edge_table
-        return moved
 
     def __repr__(self) -> str:
         return (
