@@ -506,6 +506,9 @@ class FusedPlan:
             TABLE_SCALES: self.scales,
         })  # fmt: skip
         self._all = np.arange(n, dtype=np.int64)
+        #: ``(N,)`` int64 the order the step evaluates the cars in (a track set's env sorts them by track, so each
+        #: track's tables stay in the cache while its cars are evaluated); every car once. Default: 0 ... N - 1.
+        self.order = self._all
         self._zeros, self._no_steps = np.zeros(n), np.zeros(n, dtype=np.int64)
 
     @classmethod
@@ -577,14 +580,14 @@ class FusedPlan:
             obs, reward, code: the outputs.
         """
         cars, electrics, distance_before = _pack_cars(after), _pack_electrics(state), before.distance
-        lidar, ahead, tables, scratch = self._lidar, self._ahead, self._tables, self.scratch
+        lidar, ahead, tables, scratch, order = self._lidar, self._ahead, self._tables, self.scratch, self.order
         if self.parallel:
             return int(_step_parallel(
-                cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, ahead, tables, scratch,
-                obs, reward, code,
+                order, cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, ahead, tables,
+                scratch, obs, reward, code,
             ))  # fmt: skip
         return int(_evaluate(
-            self._all, True, cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, ahead,
+            order, True, cars, electrics, distance_before, steer_rate, elapsed, target, steps, lidar, ahead,
             tables, scratch, obs, reward, code,
         ))  # fmt: skip
 
@@ -882,6 +885,7 @@ def _evaluate(
 
 @numba.njit(cache=True, parallel=True)
 def _step_parallel(
+    order: np.ndarray,
     cars: tuple[np.ndarray, ...],
     electrics: tuple[np.ndarray, ...],
     distance_before: np.ndarray,
@@ -897,9 +901,10 @@ def _step_parallel(
     reward: np.ndarray,
     code: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`_evaluate` of every car, judged, with the cars spread over the cores."""
+    """:func:`_evaluate` of every car (``order``: each once), judged, with the cars spread over the cores."""
     n = cars[CAR_X].shape[0]
-    for i in numba.prange(n):
+    for r in numba.prange(n):
+        i = order[r]
         _judge_car(i, cars, distance_before, steer_rate, elapsed, target, steps, tables, reward, code)
         _observe_car(i, cars, electrics, lidar, ahead, tables, scratch, obs)
     ended = 0

@@ -8,8 +8,10 @@ rewards and terminations on whole arrays.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -436,7 +438,14 @@ class RaceCore:
             pinned, self._pinned = self._pinned, None
             self.track_index[idx] = pinned if pinned is not None else self.draw.sample(self.rng, idx.size)
             self._lap_length[idx] = atlas.lengths[self.track_index[idx]]
-            # Track by track, in the set's order (reproducible draws); every car placed in one call at the end.
+            rs = self.random_start
+            if not (rs.enabled and rs.from_plan):
+                # Every car on its own track's centre line at once (one draw per quantity, one compiled look-up).
+                frame = functools.partial(atlas.frame_at, members=self.track_index[idx])
+                self._finish_place(idx, *self._start_on_line(frame, self._lap_length[idx], idx, rs))
+                self._sort_by_track()
+                return
+            # Track by track (each its own plan), in the set's order; every car placed in one call at the end.
             groups = [(k, idx[self.track_index[idx] == k]) for k in range(atlas.size)]
         else:
             groups = [(0, idx)]
@@ -448,6 +457,12 @@ class RaceCore:
             rows = np.concatenate([rows for _, rows in groups])
             x, y, yaw, speed, seg0 = (np.concatenate(parts) for parts in zip(*starts, strict=True))
         self._finish_place(rows, x, y, yaw, speed, seg0)
+        self._sort_by_track()
+
+    def _sort_by_track(self) -> None:
+        """The compiled step evaluates a set's cars track by track (its tables stay in the cache meanwhile)."""
+        if self.fused is not None and self.atlas.size > 1:
+            self.fused.order = np.argsort(self.track_index, kind="stable").astype(np.int64)
 
     def _start_on(self, k: int, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Starts of cars ``idx`` on track ``k``: (x, y, yaw, speed, segment), the segment a row of the atlas."""
@@ -468,22 +483,32 @@ class RaceCore:
         if plan is not None:
             x, y, yaw, speed, seg0 = self._start_on_plan(track, count, plan, rs)
         else:
-            x, y, yaw, speed, seg0 = self._start_on_line(track, idx, rs)
+            x, y, yaw, speed, seg0 = self._start_on_line(track.frame_at, track.length, idx, rs)
         return x, y, yaw, speed, seg0 + self.atlas.base[k]  # the track's segment as the atlas's row
 
     def _start_on_line(
-        self, track: Track, idx: np.ndarray, rs: RandomStart
+        self,
+        frame: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+        length: float | np.ndarray,
+        idx: np.ndarray,
+        rs: RandomStart,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Starts on (or jittered about) the centre line of ``track``, in its own coordinates."""
+        """Starts of cars ``idx`` on (or jittered about) the centre line: ``frame`` looks arc lengths up (a track's
+        :meth:`~racekit.tracks.Track.frame_at`, or the atlas's for each car's track), ``length`` is the lap (one,
+        or each car's)."""
         k = idx.size
         if rs.enabled and rs.advance_fraction is not None:
             # Round robin: each new episode starts advance_fraction of a lap further on than the one before.
             count = self._starts + np.arange(k)
-            s0 = ((rs.offset_fraction + count * rs.advance_fraction) % 1.0) * track.length
+            s0 = ((rs.offset_fraction + count * rs.advance_fraction) % 1.0) * length
             self._starts += k
-        else:
-            s0 = self.rng.uniform(0.0, track.length, k) if rs.enabled else np.zeros(k)
-        points, heading, w_left, w_right, seg0 = track.frame_at(s0)
+        elif not rs.enabled:
+            s0 = np.zeros(k)
+        elif isinstance(length, float):
+            s0 = self.rng.uniform(0.0, length, k)
+        else:  # rng.uniform(0, length) with each car's lap, drawn as numpy does it (0 + length * u)
+            s0 = length * self.rng.random(k)
+        points, heading, w_left, w_right, seg0 = frame(s0)
         x, y, yaw = points[:, 0], points[:, 1], heading
         if rs.enabled:
             margin = 0.5 * self.vehicle.width_m

@@ -75,8 +75,9 @@ class GridSet:
             seg_base = np.cumsum([0] + [g.segments.shape[0] for g in self.grids])
             item_base = np.cumsum([0] + [g.cell_items.shape[0] for g in self.grids])
             self.segments = np.ascontiguousarray(np.concatenate([g.segments for g in self.grids]))
-            self.cell_items = np.concatenate([g.cell_items + b for g, b in zip(self.grids, seg_base, strict=False)])
-            self.cell_start = np.concatenate([g.cell_start + b for g, b in zip(self.grids, item_base, strict=False)])
+            items = [g.cell_items + np.int32(b) for g, b in zip(self.grids, seg_base, strict=False)]
+            starts = [g.cell_start + np.int32(b) for g, b in zip(self.grids, item_base, strict=False)]
+            self.cell_items, self.cell_start = np.concatenate(items), np.concatenate(starts)
         self.start_base = np.cumsum([0] + [g.cell_start.shape[0] for g in self.grids]).astype(np.int64)
         self.origin_x = np.array([g.origin[0] for g in self.grids])
         self.origin_y = np.array([g.origin[1] for g in self.grids])
@@ -120,9 +121,11 @@ def _bucket(segments: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: 
     seg_ids = np.concatenate(items)
     order = np.argsort(cell_ids, kind="stable")
     counts = np.bincount(cell_ids, minlength=nx * ny)
-    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    # int32 (a grid holds far fewer than 2**31 entries): half the memory the casts walk through, which matters when
+    # a track set's cars cast against a grid per track.
+    start = np.zeros(nx * ny + 1, dtype=np.int32)
     np.cumsum(counts, out=start[1:])
-    return start, seg_ids[order]
+    return start, seg_ids[order].astype(np.int32)
 
 
 def cast_rays(

@@ -9,7 +9,10 @@ same process, minutes apart at most:
   ``LineString`` intersection per ray against the edge rings, ``LinearRing.project`` for progress,
   ``Polygon.contains`` for the off-road check) on the same track and the same dynamics;
 - training: the thesis's SAC preset against stable-baselines3's SAC on a do-nothing env with the same spaces, and
-  PPO with 64 cars (``algo=ppo_batched``) end to end.
+  PPO with 64 cars (``algo=ppo_batched``) end to end;
+- a mixed batch: 256 cars on a set of 16 shipped circuits (each car on its own, :class:`~racekit.tracks.atlas
+  .TrackAtlas`) against 256 cars on one of them, per car-step, the two timed in alternating rounds
+  (:func:`mixed_bench`; ``racekit bench mixed`` runs it alone).
 
 ``racekit bench cold_start``: the start-up of fresh processes (the env alone, ``racekit list``) beside
 ``python -c pass`` timed in the same rounds (:func:`cold_start`).
@@ -198,6 +201,54 @@ def _train_rate(spec: ExperimentSpec, env: Any, steps: int) -> float:
     return (model.num_timesteps - clock.n0) / (time.perf_counter() - clock.t0)
 
 
+#: The mixed batch's circuits: 16 shipped TUM circuits of 2.3-5.8 km (the first is the one-track reference).
+MIXED_TRACKS = (
+    "spielberg", "budapest", "catalunya", "hockenheim", "melbourne", "mexicocity", "montreal", "monaco",
+    "nuerburgring", "saopaulo", "sepang", "shanghai", "sochi", "yasmarina", "austin", "zandvoort",
+)  # fmt: skip
+
+
+def mixed_bench(
+    seconds: float, n: int = 256, rounds: int = 3, tracks: tuple[str, ...] = MIXED_TRACKS
+) -> dict[str, Any]:
+    """Per car-step cost of ``n`` cars on the set ``tracks`` (each car drawing its track at each episode start)
+    against ``n`` cars on ``tracks[0]`` alone, the thesis's step: the two alternate for ``rounds`` rounds of
+    ``seconds / rounds`` each and keep their best rate, so a busy spell on a shared machine hits both alike.
+    The thesis's starts lie on the centre line (no lap-time solve for a plan)."""
+    base = ["experiment=thesis"]
+    steps = {
+        "one_track": batch_step(load_spec([f"track={tracks[0]}", *base]), n),
+        "mixed": batch_step(load_spec([f"track=[{','.join(tracks)}]", *base]), n),
+    }
+    best = dict.fromkeys(steps, 0.0)
+    for _ in range(rounds):
+        for key, step in steps.items():
+            best[key] = max(best[key], _rate(step, n, seconds / rounds, warmup=5))
+    one, mixed = best["one_track"], best["mixed"]
+    return {
+        "tracks": list(tracks),
+        "cars": n,
+        "one_track_steps_per_s": one,
+        "mixed_steps_per_s": mixed,
+        "one_track_us_per_car_step": 1e6 / one,
+        "mixed_us_per_car_step": 1e6 / mixed,
+        "per_car_step_ratio": one / mixed,
+    }
+
+
+def format_mixed(m: dict[str, Any]) -> list[str]:
+    """The mixed-batch rows of :func:`format_results`."""
+    label = f"{m['cars']} cars on {len(m['tracks'])} circuits (a track set)"
+    alone = f"{m['cars']} cars on {m['tracks'][0]} alone (same run)"
+    return [
+        "",
+        f"| {'mixed batch, 31 rays, per car-step':<62} | {'us':>10} | {'x one track':>11} |",
+        f"|{'-' * 64}|{'-' * 12}|{'-' * 13}|",
+        f"| {alone:<62} | {m['one_track_us_per_car_step']:>10.2f} | {'1.00':>11} |",
+        f"| {label:<62} | {m['mixed_us_per_car_step']:>10.2f} | {m['per_car_step_ratio']:>11.2f} |",
+    ]
+
+
 def run(track: str = "spielberg", seconds: float = 3.0, train_steps: int = 1500, quick: bool = False) -> dict[str, Any]:
     """Run every measurement; return the results (also what ``racekit bench`` prints)."""
     # Imported on call, as in _train_rate: torch and SB3 only when the measurements run.
@@ -219,6 +270,7 @@ def run(track: str = "spielberg", seconds: float = 3.0, train_steps: int = 1500,
     results["env_steps_per_s"] = env
     results["ratio_to_reference"] = {k: v / env["reference_1"] for k, v in env.items() if k != "reference_1"}
     results["pybullet"] = pybullet_bench(track, seconds)
+    results["mixed_tracks"] = mixed_bench(2.0 * seconds)
     if not quick:
         train: dict[str, float] = {}
         vec = RaceVecEnv(spec, 1, seed=0)
@@ -290,6 +342,8 @@ def format_results(r: dict[str, Any]) -> str:
         x = "1.0" if key == "reference_1" else f"{ratio[key]:.1f}"
         lines.append(f"| {label:<62} | {env[key]:>10,.0f} | {x:>11} |")
     lines += format_pybullet(r)
+    if "mixed_tracks" in r:
+        lines += format_mixed(r["mixed_tracks"])
     if "train_steps_per_s" in r:
         t = r["train_steps_per_s"]
         lines += [
@@ -381,6 +435,7 @@ def format_cold_start(r: dict[str, Any]) -> str:
 
 def main(args: list[str]) -> int:
     """``racekit bench [track=NAME] [seconds=S] [quick=true] [out=FILE]``; ``racekit bench cold_start [repeats=N]``;
+    ``racekit bench mixed [seconds=S] [cars=N]`` (:func:`mixed_bench`);
     ``racekit bench learning ...`` (:mod:`racekit.tools.learning_bench`); ``racekit bench camera ...``
     (:mod:`racekit.tools.camera_bench`)."""
     if args[:1] == ["cold_start"]:
@@ -389,6 +444,8 @@ def main(args: list[str]) -> int:
         return learning_main(args[1:])
     if args[:1] == ["camera"]:
         return camera_main(args[1:])
+    if args[:1] == ["mixed"]:
+        return _mixed_main(args[1:])
     options: dict[str, str] = {}
     for arg in args:
         key, sep, value = arg.partition("=")
@@ -406,6 +463,23 @@ def main(args: list[str]) -> int:
     print(format_results(results))
     if "out" in options:
         Path(options["out"]).write_text(json.dumps(results, indent=2))
+    return 0
+
+
+def _mixed_main(args: list[str]) -> int:
+    """``racekit bench mixed [seconds=S] [cars=N] [out=FILE]``: the mixed batch alone (:func:`mixed_bench`)."""
+    options = dict(a.partition("=")[::2] for a in args)
+    unknown = [a for a in args if a.partition("=")[0] not in ("seconds", "cars", "out") or "=" not in a]
+    if unknown:
+        raise ConfigError(f"racekit bench mixed: unknown argument '{unknown[0]}'. Use seconds=S, cars=N, out=FILE")
+    try:
+        seconds, cars = float(options.get("seconds", "6")), int(options.get("cars", "256"))
+    except ValueError:
+        raise ConfigError("racekit bench mixed: seconds= takes a number and cars= a whole number") from None
+    result = mixed_bench(seconds, n=cars)
+    print("\n".join(format_mixed(result)[1:]))
+    if "out" in options:
+        Path(options["out"]).write_text(json.dumps(result, indent=2))
     return 0
 
 

@@ -292,6 +292,58 @@ def frame(
 
 
 @numba.njit(cache=True)
+def frame_members(
+    s_in: np.ndarray,
+    member: np.ndarray,
+    vertex_base: np.ndarray,
+    base: np.ndarray,
+    count: np.ndarray,
+    lengths: np.ndarray,
+    s_vertex: np.ndarray,
+    seg_len: np.ndarray,
+    centre: np.ndarray,
+    seg_dir: np.ndarray,
+    heading: np.ndarray,
+    w_left: np.ndarray,
+    w_right: np.ndarray,
+    points: np.ndarray,
+    heading_out: np.ndarray,
+    left_out: np.ndarray,
+    right_out: np.ndarray,
+    seg_out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:func:`frame` of each point on its own loop of an atlas (``member``: ``(n,)`` its loop), as :func:`frame` on
+    that loop alone computes it; ``seg_out`` holds the atlas's rows.
+
+    Args:
+        vertex_base: ``(T,)`` where each loop's ``count + 1`` vertex arc lengths start in ``s_vertex``.
+        base, count, lengths: ``(T,)`` each loop's first row, number of rows and length.
+        s_vertex: every loop's vertex arc lengths (its closing length included), one loop after the other.
+        seg_len, centre, seg_dir, heading, w_left, w_right: the atlas's rows.
+    """
+    for i in range(s_in.shape[0]):
+        m = member[i]
+        length, first, rows, v0 = lengths[m], base[m], count[m], vertex_base[m]
+        s = s_in[i] % length
+        lo, hi = 0, rows + 1  # first vertex of the loop with s_vertex > s
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if s_vertex[v0 + mid] <= s:
+                lo = mid + 1
+            else:
+                hi = mid
+        j = min(max(lo - 1, 0), rows - 1)
+        t = (s - s_vertex[v0 + j]) / seg_len[first + j]
+        r, k = first + j, first + (j + 1) % rows
+        points[i, 0] = centre[r, 0] + t * (seg_dir[r, 0] * seg_len[r])
+        points[i, 1] = centre[r, 1] + t * (seg_dir[r, 1] * seg_len[r])
+        heading_out[i] = heading[r]
+        left_out[i] = w_left[r] + t * (w_left[k] - w_left[r])
+        right_out[i] = w_right[r] + t * (w_right[k] - w_right[r])
+        seg_out[i] = r
+
+
+@numba.njit(cache=True)
 def follow_rows(
     rows: np.ndarray,
     px: np.ndarray,

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from racekit.tracks import _kernels
 from racekit.tracks.track import Loops, Projection, Track, WindowArg, _Window
 
 # The global search builds an (n, R) table; bigger batches are cut into pieces of about this many elements.
@@ -60,6 +61,9 @@ class TrackAtlas(Loops):
         self._table = np.ascontiguousarray(np.concatenate([m._table for m in members], axis=1))
         self._edge_table = np.ascontiguousarray(np.concatenate([m._edge_table for m in members], axis=2))
         self.has_elevation = any(m.has_elevation for m in members)
+        # Each member's vertex arc lengths with its closing length (count + 1 each), for frame_at's search.
+        self._s_vertices = np.concatenate([m.s for m in members])
+        self._vertex_base = (self.base + np.arange(len(members))).astype(np.int64)
         self._windows: dict[tuple[float | None, ...], _Window] = {}
 
     @property
@@ -138,6 +142,22 @@ class TrackAtlas(Loops):
         cross = seg_dir[:, 0] * ey - seg_dir[:, 1] * ex
         d = np.copysign(np.hypot(ex, ey), cross)
         return Projection(s=s, d=d, index=seg, heading=self.heading[seg])
+
+    def frame_at(
+        self, s: np.ndarray, members: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`Track.frame_at` of each arc length on its own member (``members``: ``(n,)``), in one compiled call;
+        the segments are the atlas's rows."""
+        arc = np.ascontiguousarray(s, dtype=np.float64).reshape(-1)
+        n = arc.shape[0]
+        points, heading, w_left, w_right = np.empty((n, 2)), np.empty(n), np.empty(n), np.empty(n)
+        seg = np.empty(n, dtype=np.int64)
+        _kernels.frame_members(
+            arc, np.ascontiguousarray(members, dtype=np.int64), self._vertex_base, self.base, self.count,
+            self.lengths, self._s_vertices, self.seg_len, self.centre, self.seg_dir, self.heading, self.w_left,
+            self.w_right, points, heading, w_left, w_right, seg,
+        )  # fmt: skip
+        return points, heading, w_left, w_right, seg
 
     def contains(self, xy: np.ndarray, projection: Projection | None = None) -> np.ndarray:
         """:meth:`Track.contains` over every member."""

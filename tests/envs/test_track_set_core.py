@@ -21,6 +21,8 @@ SET = "track=[oval,reinvent2018,generated]"
 FORMULATIONS = {
     "racing": [SET, "observation.track_ahead.elevation=false"],
     "thesis": [SET, "experiment=thesis_formulation"],
+    # simple2d's walls: each car bounces off its own track's.
+    "walls": [SET, "experiment=thesis_formulation", "termination=walls", "backend.barriers.enabled=true"],
 }
 
 
