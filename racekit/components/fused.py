@@ -636,10 +636,12 @@ def _observe_car(
     m = _track_of(i, cars, tables)
     cos_a = lidar[LIDAR_COS]
     if cos_a.shape[0] > 0:
-        # The car's own track's grid (the tracks of a set overlap in the plane).
-        first, last = lidar[LIDAR_START_BASE][m], lidar[LIDAR_START_BASE][m + 1]
+        # The car's own track's grid (the tracks of a set overlap in the plane); one track's: the whole list.
+        starts = lidar[LIDAR_CELL_START]
+        if lidar[LIDAR_START_BASE].shape[0] > 2:
+            starts = starts[lidar[LIDAR_START_BASE][m] : lidar[LIDAR_START_BASE][m + 1]]
         cast_car(
-            i, lidar[LIDAR_SEGMENTS], lidar[LIDAR_CELL_START][first:last], lidar[LIDAR_CELL_ITEMS],
+            i, lidar[LIDAR_SEGMENTS], starts, lidar[LIDAR_CELL_ITEMS],
             lidar[LIDAR_ORIGIN_X][m], lidar[LIDAR_ORIGIN_Y][m], lidar[LIDAR_CELL_SIZE][m], lidar[LIDAR_NX][m],
             lidar[LIDAR_NY][m], cars[CAR_X], cars[CAR_Y], cars[CAR_YAW], cos_a, lidar[LIDAR_SIN], lidar[LIDAR_RANGE],
             scratch,

@@ -246,7 +246,10 @@ class TrackSet(Section):
         tracks: the set's tracks as the user named them: ``track`` options, or ``file:PATH`` for a track file.
             Empty: the run drives ``track`` alone (the default).
         draw: how a car that ends an episode picks its next track: ``uniform``; ``length``, weighted by lap length
-            (every metre of the set equally often); ``hardness``, weighted by how badly the policy does there.
+            (every metre of the set equally often); ``hardness``, weighted by how badly the policy does there:
+            ``w_k = max(1 - c_k, 0.1)`` with ``c_k`` the track's recent completion (an exponential average over
+            about 20 episodes of each one's share of its target distance; the formulas:
+            :mod:`racekit.envs.track_draw`, ``docs/simulator.md``).
         members: the tracks as validated components, in the order of ``tracks``. racekit fills it from the track
             options (:func:`racekit.core.config.resolve_track_set`); the first member is also ``track``.
     """

@@ -241,9 +241,10 @@ class RaceCore:
         # segments), not the default 5 % of a lap: on a 4 km circuit that is 10x fewer candidates per car.
         # Per track of a set: each its own.
         top = self.vehicle.gearing_top_speed_mps
-        self._window_m = tuple(
+        windows = tuple(
             float(min(0.05 * t.length, max(3.0 * top * self.dt, 4.0 * t.seg_len.max()))) for t in self.tracks
         )
+        self._window_m: float | tuple[float, ...] = windows if len(windows) > 1 else windows[0]
         # Per-termination lookups (index NO_TERMINATION, -1, reads the last entry and is masked out). The kinds are
         # coded as the compiled step codes them (fused.Kind), so both paths read `code` alike.
         self._kinds = np.array([int(Kind[t.kind.upper()]) for _, t in self.terminations] + [NO_TERMINATION])
@@ -262,9 +263,7 @@ class RaceCore:
         # With objects the generic path runs: the compiled step's LiDAR does not see them.
         fusable = compiled and self.objects is None
         self.fused = (
-            FusedPlan.build(
-                self.observers, self.rewards, self.terminations, n, self.atlas.row_member, self.atlas.lengths
-            )
+            FusedPlan.build(self.observers, self.rewards, self.terminations, n, *self._set_tables())
             if fusable
             else None
         )
@@ -273,6 +272,13 @@ class RaceCore:
         if self.action_map.needs_baseline:
             # After everything else: the provider reads the built core (its spec, track and backend state).
             self.action_map.set_baseline(baseline_controller_for(self))
+
+    def _set_tables(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The compiled step's per-track tables (each segment's track, each track's length); None for one track,
+        whose step then reads neither."""
+        if self.atlas.size == 1:
+            return None, None
+        return self.atlas.row_member, self.atlas.lengths
 
     @staticmethod
     def _sources(spec: ExperimentSpec) -> dict[str, str]:

@@ -44,6 +44,7 @@ class TrackDraw:
         self.completion = np.zeros(self.lengths.shape[0])
         #: ``(T,)`` episodes ended on each track so far.
         self.episodes = np.zeros(self.lengths.shape[0], dtype=np.int64)
+        self._cdf: np.ndarray | None = None  # the cumulative probabilities, until the weights move
 
     def probabilities(self) -> np.ndarray:
         """``(T,)`` the probability of each track at the next draw."""
@@ -56,14 +57,20 @@ class TrackDraw:
         return np.asarray(weights / weights.sum())
 
     def sample(self, rng: np.random.Generator, k: int) -> np.ndarray:
-        """``(k,)`` int64 tracks for ``k`` episode starts."""
-        return rng.choice(self.lengths.shape[0], size=k, p=self.probabilities()).astype(np.int64)
+        """``(k,)`` int64 tracks for ``k`` episode starts: one uniform draw each, looked up in the cumulative
+        probabilities (as ``rng.choice(T, k, p=...)`` draws them, without its per-call checks)."""
+        if self._cdf is None:
+            cdf = np.cumsum(self.probabilities())
+            self._cdf = cdf / cdf[-1]
+        return np.searchsorted(self._cdf, rng.random(k), side="right").astype(np.int64)
 
     def record(self, tracks: np.ndarray, shares: np.ndarray) -> None:
         """Episodes ended on ``tracks`` having driven ``shares`` of their target distance (clipped to 0..1)."""
         for k, share in zip(np.asarray(tracks).tolist(), np.clip(shares, 0.0, 1.0).tolist(), strict=True):
             self.completion[k] += (share - self.completion[k]) / HARDNESS_MEMORY
             self.episodes[k] += 1
+        if self.draw == "hardness":
+            self._cdf = None  # the weights moved
 
 
 def check_set_support(spec: ExperimentSpec, sources: dict[str, str]) -> None:

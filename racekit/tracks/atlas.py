@@ -64,7 +64,7 @@ class TrackAtlas(Loops):
         # Each member's vertex arc lengths with its closing length (count + 1 each), for frame_at's search.
         self._s_vertices = np.concatenate([m.s for m in members])
         self._vertex_base = (self.base + np.arange(len(members))).astype(np.int64)
-        self._windows: dict[tuple[float | None, ...], _Window] = {}
+        self._windows: dict[WindowArg, _Window] = {}
 
     @property
     def size(self) -> int:
@@ -78,10 +78,13 @@ class TrackAtlas(Loops):
         Args:
             window_m: one half-width for every member, or one per member, m (None: 5 % of each lap).
         """
-        key = window_m if isinstance(window_m, tuple) else (window_m,) * self.size
-        cached = self._windows.get(key)
+        cached = self._windows.get(window_m)  # the hot path: the env's own window, every step
         if cached is not None:
             return cached
+        key = window_m if isinstance(window_m, tuple) else (window_m,) * self.size
+        if self.size == 1:  # one track: its own table
+            table = self._windows[window_m] = self.members[0]._window(key[0])
+            return table
         wins = [m._window(w) for m, w in zip(self.members, key, strict=True)]
         half = max(w.half for w in wins)
         inside = np.zeros((self.centre.shape[0], 2 * half + 1), dtype=np.bool_)
@@ -89,7 +92,7 @@ class TrackAtlas(Loops):
             rows = slice(int(self.base[k]), int(self.base[k] + self.count[k]))
             inside[rows, half - win.half : half + win.half + 1] = win.inside
         table = _Window(half=half, inside=np.ascontiguousarray(inside))
-        self._windows[key] = table
+        self._windows[window_m] = table
         return table
 
     def _width_fallback(
