@@ -203,29 +203,34 @@ def _pack_electrics(state: Any) -> tuple[np.ndarray, ...]:
 # Rows of ``lidar``, the LiDAR's grids and rays (:func:`~racekit.sensors.lidar.cast_car`'s arguments): one grid per
 # track of a set (:class:`~racekit.sensors.lidar.GridSet`), the (T,) arrays indexed by the car's track.
 LIDAR_SEGMENTS = 0  # (M, 4) edge segments
-LIDAR_CELL_START = 1  # the grids' CSR lists; track k's starts are CELL_START[START_BASE[k] : START_BASE[k + 1]]
+LIDAR_CELL_START = 1  # the grids' CSR lists; track k's starts are CELL_START[GRID_START_LO : GRID_START_HI] of its row
 LIDAR_CELL_ITEMS = 2
-LIDAR_ORIGIN_X = 3  # (T,) m
-LIDAR_ORIGIN_Y = 4
-LIDAR_CELL_SIZE = 5  # (T,) m
-LIDAR_NX = 6  # (T,) cells along x
-LIDAR_NY = 7
-LIDAR_COS = 8  # (R,) cos and sin of the ray angles relative to the heading (R = 0: no LiDAR)
-LIDAR_SIN = 9
-LIDAR_RANGE = 10  # m
-LIDAR_START_BASE = 11  # (T + 1,) int64
+LIDAR_GRIDS = 3  # (T, 7) float64 per track, columns GRID_*
+LIDAR_COS = 4  # (R,) cos and sin of the ray angles relative to the heading (R = 0: no LiDAR)
+LIDAR_SIN = 5
+LIDAR_RANGE = 6  # m
+# Columns of LIDAR_GRIDS (one array, not seven: every array a kernel's tuple holds is copied at each call).
+GRID_ORIGIN_X = 0  # m
+GRID_ORIGIN_Y = 1
+GRID_CELL_SIZE = 2  # m
+GRID_NX = 3  # cells along x (a whole number)
+GRID_NY = 4
+GRID_START_LO = 5  # the track's rows of LIDAR_CELL_START (whole numbers)
+GRID_START_HI = 6
 
 # Rows of ``ahead``, the track-ahead block's table and reach (:class:`FusedAhead`); per track of a set, the
 # (T,) arrays (one entry for one track).
-AHEAD_TABLE = 0  # (M, C) float64 values every AHEAD_STEP metres of centre line, a column per channel (CHANNEL_*)
-AHEAD_STEP = 1  # (T,) m
-AHEAD_LENGTH = 2  # (T,) the track's length, m
-AHEAD_HORIZON_M = 3  # the reach: max(min_m, horizon_m + horizon_s * speed), m
-AHEAD_HORIZON_S = 4
-AHEAD_MIN_M = 5
-AHEAD_FRACTIONS = 6  # (P,) the points' shares of the reach
-AHEAD_BASE = 7  # (T,) int64: the first row of each track's samples in AHEAD_TABLE
-AHEAD_ROWS = 8  # (T,) int64: its number of samples
+AHEAD_TABLE = 0  # (M, C) float64 values every SAMPLES_STEP metres of centre line, a column per channel (CHANNEL_*)
+AHEAD_SAMPLES = 1  # (T, 4) float64 per track, columns SAMPLES_*
+AHEAD_HORIZON_M = 2  # the reach: max(min_m, horizon_m + horizon_s * speed), m
+AHEAD_HORIZON_S = 3
+AHEAD_MIN_M = 4
+AHEAD_FRACTIONS = 5  # (P,) the points' shares of the reach
+# Columns of AHEAD_SAMPLES.
+SAMPLES_STEP = 0  # m
+SAMPLES_LENGTH = 1  # the track's length, m
+SAMPLES_BASE = 2  # the track's first row in AHEAD_TABLE (a whole number)
+SAMPLES_ROWS = 3  # its number of rows
 
 # Channels of the track-ahead table.
 CHANNEL_CURVATURE = 0  # signed curvature of the centre line, 1/m
@@ -476,8 +481,11 @@ class FusedPlan:
         self.parallel = n * max(angles.shape[0], 1) >= PARALLEL_FROM_RAYS
         self._lidar = _in_row_order({
             LIDAR_SEGMENTS: grid.segments, LIDAR_CELL_START: grid.cell_start, LIDAR_CELL_ITEMS: grid.cell_items,
-            LIDAR_ORIGIN_X: grid.origin_x, LIDAR_ORIGIN_Y: grid.origin_y,
-            LIDAR_CELL_SIZE: grid.cell_size, LIDAR_NX: grid.nx, LIDAR_NY: grid.ny, LIDAR_START_BASE: grid.start_base,
+            LIDAR_GRIDS: np.ascontiguousarray(np.stack(_in_row_order({
+                GRID_ORIGIN_X: grid.origin_x, GRID_ORIGIN_Y: grid.origin_y, GRID_CELL_SIZE: grid.cell_size,
+                GRID_NX: grid.nx, GRID_NY: grid.ny, GRID_START_LO: grid.start_base[:-1],
+                GRID_START_HI: grid.start_base[1:],
+            }), axis=1).astype(np.float64)),
             LIDAR_COS: np.ascontiguousarray(np.cos(angles)), LIDAR_SIN: np.ascontiguousarray(np.sin(angles)),
             LIDAR_RANGE: range_m,
         })  # fmt: skip
@@ -490,12 +498,13 @@ class FusedPlan:
             ahead = FusedAhead(np.zeros((1, 4)), one, one, 0.0, 0.0, 0.0, np.zeros(1), zero, zero + 1)
         self._ahead = _in_row_order({
             AHEAD_TABLE: np.ascontiguousarray(ahead.table, dtype=np.float64),
-            AHEAD_STEP: np.ascontiguousarray(ahead.step, dtype=np.float64),
-            AHEAD_LENGTH: np.ascontiguousarray(ahead.length, dtype=np.float64), AHEAD_HORIZON_M: float(ahead.horizon_m),
+            AHEAD_SAMPLES: np.ascontiguousarray(np.stack(_in_row_order({
+                SAMPLES_STEP: ahead.step, SAMPLES_LENGTH: ahead.length, SAMPLES_BASE: ahead.base,
+                SAMPLES_ROWS: ahead.rows,
+            }), axis=1).astype(np.float64)),
+            AHEAD_HORIZON_M: float(ahead.horizon_m),
             AHEAD_HORIZON_S: float(ahead.horizon_s), AHEAD_MIN_M: float(ahead.min_m),
             AHEAD_FRACTIONS: np.ascontiguousarray(ahead.fractions, dtype=np.float64),
-            AHEAD_BASE: np.ascontiguousarray(ahead.base, dtype=np.int64),
-            AHEAD_ROWS: np.ascontiguousarray(ahead.rows, dtype=np.int64),
         })  # fmt: skip
         no_rows = np.zeros(0, dtype=np.int64)
         self._tables = _in_row_order({
@@ -637,14 +646,14 @@ def _observe_car(
     cos_a = lidar[LIDAR_COS]
     if cos_a.shape[0] > 0:
         # The car's own track's grid (the tracks of a set overlap in the plane); one track's: the whole list.
+        grids = lidar[LIDAR_GRIDS]
         starts = lidar[LIDAR_CELL_START]
-        if lidar[LIDAR_START_BASE].shape[0] > 2:
-            starts = starts[lidar[LIDAR_START_BASE][m] : lidar[LIDAR_START_BASE][m + 1]]
+        if grids.shape[0] > 1:
+            starts = starts[int(grids[m, GRID_START_LO]) : int(grids[m, GRID_START_HI])]
         cast_car(
-            i, lidar[LIDAR_SEGMENTS], starts, lidar[LIDAR_CELL_ITEMS],
-            lidar[LIDAR_ORIGIN_X][m], lidar[LIDAR_ORIGIN_Y][m], lidar[LIDAR_CELL_SIZE][m], lidar[LIDAR_NX][m],
-            lidar[LIDAR_NY][m], cars[CAR_X], cars[CAR_Y], cars[CAR_YAW], cos_a, lidar[LIDAR_SIN], lidar[LIDAR_RANGE],
-            scratch,
+            i, lidar[LIDAR_SEGMENTS], starts, lidar[LIDAR_CELL_ITEMS], grids[m, GRID_ORIGIN_X],
+            grids[m, GRID_ORIGIN_Y], grids[m, GRID_CELL_SIZE], int(grids[m, GRID_NX]), int(grids[m, GRID_NY]),
+            cars[CAR_X], cars[CAR_Y], cars[CAR_YAW], cos_a, lidar[LIDAR_SIN], lidar[LIDAR_RANGE], scratch,
         )  # fmt: skip
     for c in range(tables[TABLE_N_COLUMNS]):
         src = ops[OPS_SOURCE, c]
@@ -722,8 +731,9 @@ def _ahead_value(
     reach = ahead[AHEAD_HORIZON_M] + ahead[AHEAD_HORIZON_S] * speed
     if reach < ahead[AHEAD_MIN_M]:  # np.maximum(min_m, reach); a NaN reach stays NaN
         reach = ahead[AHEAD_MIN_M]
-    length, table, step = ahead[AHEAD_LENGTH][k], ahead[AHEAD_TABLE], ahead[AHEAD_STEP][k]
-    base, m = ahead[AHEAD_BASE][k], ahead[AHEAD_ROWS][k]
+    samples, table = ahead[AHEAD_SAMPLES], ahead[AHEAD_TABLE]
+    length, step = samples[k, SAMPLES_LENGTH], samples[k, SAMPLES_STEP]
+    base, m = int(samples[k, SAMPLES_BASE]), int(samples[k, SAMPLES_ROWS])
     value = _ahead_interpolate(table, base, m, step, (s + reach * ahead[AHEAD_FRACTIONS][point]) % length, channel)
     if channel == CHANNEL_ELEVATION:
         value = value - _ahead_interpolate(table, base, m, step, s % length, channel)

@@ -107,8 +107,9 @@ class StepResult:
 class RaceCore:
     """N cars racing on one track, or on the tracks of a set (``spec.track_set``), each car on its own.
 
-    A set's tracks lie side by side in one plane (:class:`~racekit.tracks.atlas.TrackAtlas`), so the batch steps
-    in the same calls as on one track; a car draws its track at each episode start (``track_set.draw``,
+    A set's tracks are one geometry (:class:`~racekit.tracks.atlas.TrackAtlas`: their rows concatenated, each
+    track in its own coordinates), so the batch steps in the same calls as on one track, and each car is measured
+    as on its track alone; a car draws its track at each episode start (``track_set.draw``,
     :mod:`racekit.envs.track_draw`) and drives its track's lap (target distance, time limit, start plan). One
     track is an atlas of one: the same code, the same arrays.
 

@@ -308,6 +308,8 @@ def train(
         remaining = steps - done_in_stage
         name = track_name(spec)
         label = f"{spec.track.type} track '{name}'" if name else f"{spec.track.type} track"
+        if spec.track_set.enabled:  # each car's own track of the set
+            label = f"each car's track of [{', '.join(spec.track_set.tracks)}]"
         print(
             f"racekit: stage {i + 1}/{len(stages)}: {fraction:.0%} of {label}, "
             f"{remaining} steps{' (resumed)' if done_in_stage else ''}",
