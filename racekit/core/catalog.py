@@ -101,6 +101,14 @@ def _chosen(override: Any) -> list[str]:
     return [] if value is None else [str(value)]
 
 
+def check_keys(args: Sequence[str]) -> None:
+    """Every ``=`` argument has a key (``=5`` is Hydra's ``ValueError`` traceback, from every command)."""
+    for given in args:
+        key, sep, _ = given.partition("=")
+        if sep and not key.strip().lstrip("+~"):
+            raise ConfigError(f"'{given}': an override needs a key before '=' (KEY=VALUE, e.g. seed=5)")
+
+
 def check_choices(overrides: Sequence[str]) -> None:
     """Every ``GROUP=NAME`` override names an option of its group, and ``hydra/launcher=NAME`` an installed one.
 
@@ -110,6 +118,7 @@ def check_choices(overrides: Sequence[str]) -> None:
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
 
+    check_keys(overrides)
     try:
         parsed = OverridesParser.create().parse_overrides(list(overrides))
     except HydraException:

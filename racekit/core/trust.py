@@ -3,8 +3,9 @@
 Three rules (docs/trust.md):
 
 - **Configs hold no code.** A composed config with a ``_target_`` key anywhere, Hydra callbacks
-  (``hydra.callbacks``), a logging factory outside :mod:`logging` (``()`` or ``class`` in ``hydra.job_logging``)
-  or ``hydra.job.env_set`` of racekit's or Python's own variables is refused (:func:`check_data`).
+  (``hydra.callbacks``), a logging factory outside :mod:`logging` (``()`` or ``class`` in ``hydra.job_logging``),
+  ``hydra.job.env_set`` of racekit's or Python's own variables, or a launcher's shell lines
+  (``hydra.launcher.setup``) the user did not give on the command line is refused (:func:`check_data`).
 - **Code named by a config runs only when the user named it**: a reward file (``reward.file=PATH``) runs when the
   path is on the command line (an override, or the overrides given to ``gymnasium.make``), is listed in
   ``trust=PATH[,PATH]``, or its content is recorded in the run being resumed or evaluated (:func:`check_code`).
@@ -39,6 +40,14 @@ RECORD_NAME = "trust.json"
 _ENV_REFUSED = ("RACEKIT_", "PYTHON", "LD_", "DYLD_", "NUMBA_", "OMP_")
 # Logging factories a config may name (Hydra's own job_logging uses logging's handlers and formatters).
 _LOGGING_MODULES = ("logging", "logging.handlers", "colorlog")
+SHELL_ENV = "RACEKIT_ALLOW_SHELL"  # the shell-line keys the user gave on the command line, os.pathsep-separated
+# Keys under hydra.launcher whose values are shell lines a launcher runs before (or around) the job: submitit's
+# `setup` (written into the SLURM job script), the Ray autoscaler's setup and start commands. A config may hold them
+# only when the user gave that key on the command line.
+_SHELL_LEAVES = (
+    "setup", "setup_commands", "head_setup_commands", "worker_setup_commands", "initialization_commands",
+    "head_start_ray_commands", "worker_start_ray_commands",
+)  # fmt: skip
 
 
 class CodeInConfigError(ConfigError):
@@ -79,6 +88,13 @@ def check_data(cfg: Any) -> None:
                 f"hydra.callbacks: Hydra callbacks run code named by the config ({names}); "
                 "racekit refuses them (a shared config or run must stay data)"
             )
+        allowed = set(filter(None, os.environ.get(SHELL_ENV, "").split(os.pathsep)))
+        for path, value in _walk(hydra.get("launcher") or {}, "hydra.launcher"):
+            if path.rsplit(".", 1)[-1] in _SHELL_LEAVES and value and path not in allowed:
+                problems.append(
+                    f"{path}: {value}: shell lines the launcher runs before the job; racekit runs them only when "
+                    f"you give {path}=... on the command line (a shared config or run must stay data)"
+                )
         job = hydra.get("job") or {}
         for name in (job.get("env_set") or {}) if isinstance(job, Mapping) else {}:
             if str(name).upper().startswith(_ENV_REFUSED):
@@ -164,10 +180,24 @@ def named_files(overrides: Sequence[str]) -> list[str]:
     return found
 
 
-def allow(files: Iterable[str], run: str | Path | None = None, whole: bool = False) -> None:
-    """Allow ``files`` for this process and the processes it starts; ``run``: the run whose record counts."""
+def named_shell_keys(overrides: Sequence[str]) -> list[str]:
+    """The keys of shell lines (``hydra.launcher.setup``, ...) that the user's own overrides give."""
+    found = []
+    for arg in overrides:
+        key, sep, _ = arg.partition("=")
+        key = key.lstrip("+~")
+        if sep and key.startswith("hydra.launcher.") and key.rsplit(".", 1)[-1] in _SHELL_LEAVES:
+            found.append(key)
+    return found
+
+
+def allow(files: Iterable[str], run: str | Path | None = None, whole: bool = False, shell: Iterable[str] = ()) -> None:
+    """Allow ``files`` for this process and the processes it starts; ``run``: the run whose record counts;
+    ``shell``: the shell-line keys the user gave on the command line (:func:`named_shell_keys`)."""
     current = [p for p in os.environ.get(ALLOW_ENV, "").split(os.pathsep) if p]
     os.environ[ALLOW_ENV] = os.pathsep.join(dict.fromkeys([*current, *files]))
+    keys = [k for k in os.environ.get(SHELL_ENV, "").split(os.pathsep) if k]
+    os.environ[SHELL_ENV] = os.pathsep.join(dict.fromkeys([*keys, *shell]))
     if whole:
         os.environ[RUN_ENV] = "true"
     elif run is not None and os.environ.get(RUN_ENV) != "true":
@@ -178,6 +208,7 @@ def reset() -> None:
     """Forget what was allowed (one command line's permissions end with it)."""
     os.environ.pop(ALLOW_ENV, None)
     os.environ.pop(RUN_ENV, None)
+    os.environ.pop(SHELL_ENV, None)
 
 
 def run_trusted() -> bool:
@@ -304,10 +335,14 @@ def record(run: Path, files: Iterable[Path], names: Mapping[Path, str] | None = 
         if entry not in entries:
             entries.append(entry)
     fd, tmp = tempfile.mkstemp(dir=run, prefix=f".{RECORD_NAME}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as handle:
-        about = "HMACs (this user's key) of the SHA-256 of files racekit wrote or ran for this run; docs/trust.md"
-        json.dump({"about": about, "files": [{"name": n, "mac": m} for m, n in entries]}, handle, indent=1)
-    os.replace(tmp, run / RECORD_NAME)
+    try:
+        with os.fdopen(fd, "w") as handle:
+            about = "HMACs (this user's key) of the SHA-256 of files racekit wrote or ran for this run; docs/trust.md"
+            json.dump({"about": about, "files": [{"name": n, "mac": m} for m, n in entries]}, handle, indent=1)
+        os.replace(tmp, run / RECORD_NAME)
+    finally:  # Ctrl-C while writing leaves no temporary file (a kill -9's is removed by the resume)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def is_recorded(run: Path, path: Path) -> bool:

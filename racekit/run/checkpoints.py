@@ -66,6 +66,8 @@ class Progress:
         finished: training is done (evaluation may still be missing).
         resumed: how many times the run was resumed.
         best: the best selection lap so far, ``{"completion", "lap_time_s", "step"}`` (``models/best.zip``).
+        selected_at: env steps at the last selection lap (the selection clock a resume continues).
+        wall_s: training seconds as of this record, over every session (a session's redone steps not counted).
     """
 
     completed_stages: list[int] = field(default_factory=list)
@@ -78,6 +80,8 @@ class Progress:
     finished: bool = False
     resumed: int = 0
     best: dict[str, Any] | None = None
+    selected_at: int | None = None
+    wall_s: float = 0.0
 
     @staticmethod
     def load(path: Path) -> Progress:
@@ -85,10 +89,41 @@ class Progress:
         if not path.exists():
             return Progress()
         try:
-            data: dict[str, Any] = json.loads(path.read_text())
+            data: dict[str, Any] = json.loads(path.read_bytes().decode())
             return Progress(**data)
-        except (json.JSONDecodeError, TypeError) as exc:
+        except (UnicodeDecodeError, json.JSONDecodeError, TypeError) as exc:
             raise CheckpointError(f"{path}: unreadable progress record ({exc}); the run cannot be resumed") from None
+
+    def check(self, path: Path, stage_steps: list[int]) -> None:
+        """Refuse a record this run's curriculum cannot have written (a hand-edited or foreign ``progress.json``).
+
+        Args:
+            path: the record's file (for the message).
+            stage_steps: each stage's env steps in this run's config.
+
+        Raises:
+            CheckpointError: naming the field, its value and the bound.
+        """
+        n = len(stage_steps)
+
+        def whole(name: str, value: object, low: int, high: int) -> None:
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise CheckpointError(
+                    f"{path}: {name}={value!r}: expected a whole number from {low} to {high} for this run's "
+                    f"curriculum ({n} stages, {sum(stage_steps)} steps); the record does not belong to this config"
+                )
+
+        whole("stage", self.stage, 0, n)
+        if not isinstance(self.completed_stages, list):
+            raise CheckpointError(f"{path}: completed_stages={self.completed_stages!r}: expected a list of stages")
+        for i in self.completed_stages:
+            whole("completed_stages", i, 0, n - 1)
+        whole("total_steps", self.total_steps, 0, sum(stage_steps))
+        whole("stage_steps", self.stage_steps, 0, stage_steps[self.stage] if self.stage < n else 0)
+        for name in ("checkpoint", "replay_buffer"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, str) or Path(value).name != value or value[:1] == "."):
+                raise CheckpointError(f"{path}: {name}={value!r}: expected a file name in models/, not a path")
 
     def save(self, path: Path) -> None:
         """Write the record to ``path`` (:attr:`RunDir.progress`) atomically."""

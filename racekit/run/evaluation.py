@@ -248,8 +248,8 @@ def write_evaluation(
     out: EvalDir,
     zoom: tuple[float, float] | None = None,
 ) -> EvalSummary:
-    """Write summary.json, trajectories.csv, episodes.csv, path.png, path_zoom.png, and the telemetry
-    (telemetry.csv, plan_trace.csv where there is a plan, telemetry.png) into ``out``.
+    """Write trajectories.csv, episodes.csv, path.png, path_zoom.png, the telemetry (telemetry.csv, plan_trace.csv
+    where there is a plan, telemetry.png) and, last, summary.json into ``out``.
 
     Args:
         summary: the evaluation's summary (:func:`summarize`, with its writer's :class:`SummaryExtras`), written as
@@ -264,7 +264,7 @@ def write_evaluation(
         The summary.
     """
     out.root.mkdir(parents=True, exist_ok=True)
-    write_summary(out.summary, summary)
+    out.summary.unlink(missing_ok=True)  # written last, so a summary.json means the whole evaluation is there
     with open(out.trajectories, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(TRAJECTORY_FIELDS)
@@ -274,6 +274,7 @@ def write_evaluation(
     plot_path(track, records, out.path_zoom_figure, title=_title(summary), section=zoom or tightest_section(track))
     write_episode_table(summary, out.episodes)
     write_telemetry(summary, records, out)
+    write_summary(out.summary, summary)
     return summary
 
 
@@ -394,9 +395,13 @@ def evaluate_model(
         track: ``spec``'s track, where the caller has built it already (default: built here, once).
         extras: what the caller adds to the summary (the model's name, the training's numbers).
     """
+    from racekit.run.model_files import check_spaces  # SB3's: what evaluating a model loads anyway
+
     track = track if track is not None else build_track(spec)
+    env = lap_env(spec, track=track)
+    check_spaces(model, env)
     policy = model_policy(model, spec.eval.deterministic)
-    records = run_episodes(spec, policy, episodes or spec.eval.episodes, track=track)
+    records = run_episodes(spec, policy, episodes or spec.eval.episodes, env=env)
     summary = with_extras(summarize(spec, records, track), extras)
     return write_evaluation(summary, records, track, out, zoom=zoom)
 

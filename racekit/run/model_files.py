@@ -86,16 +86,55 @@ def load_model(
         )
     try:
         return entry.cls.load(path, env=env, device=device, custom_objects=custom)
+    except ValueError as exc:
+        for kind in ("observation", "action"):
+            if env is not None and f"{kind.capitalize()} spaces do not match" in str(exc):
+                raise CheckpointError(
+                    f"{path}: the model was trained with another {kind} space than this config's "
+                    f"({describe_space(getattr(env, f'{kind}_space'))}): {_use_its_own}"
+                ) from None
+        raise CheckpointError(f"{path}: cannot load the model ({type(exc).__name__}: {exc})") from None
     except Exception as exc:
         raise CheckpointError(f"{path}: cannot load the model ({type(exc).__name__}: {exc})") from None
 
 
+_use_its_own = "resume or evaluate a run with the observation and action it trained with (its .hydra/overrides.yaml)"
+
+
+def describe_space(space: Any) -> str:
+    """A gymnasium space in a few words: its type and shape (or ``n``)."""
+    n = getattr(space, "n", None)
+    return f"{type(space).__name__}({n})" if n is not None else f"{type(space).__name__} {tuple(space.shape or ())}"
+
+
+def check_spaces(model: BaseAlgorithm, env: Any) -> None:
+    """Refuse to drive ``env`` with a model trained on other observation or action spaces (another LiDAR ray count,
+    a discrete action space): SB3 would fail deep in ``predict`` with a traceback.
+
+    Raises:
+        CheckpointError: naming the space, the model's and this config's.
+    """
+    for kind in ("observation", "action"):
+        ours, theirs = getattr(env, f"{kind}_space"), getattr(model, f"{kind}_space")
+        if type(ours) is not type(theirs) or describe_space(ours) != describe_space(theirs):
+            raise CheckpointError(
+                f"the model was trained on the {kind} space {describe_space(theirs)}, this config gives "
+                f"{describe_space(ours)}: {_use_its_own}"
+            )
+
+
 def load_replay_buffer(model: BaseAlgorithm, path: Path, run: Path) -> None:
     """Load a replay buffer (a pickle) into ``model`` if the run's record or ``trust=true`` vouches for it."""
+    if not path.is_file():
+        raise CheckpointError(
+            f"{path}: the replay buffer models/progress.json names is missing: the run cannot go on from this "
+            "checkpoint without it (restore the file)"
+        )
     if not trust.is_trusted(run, path):
         raise CheckpointError(
             f"{path}: this replay buffer was not written by racekit for this user (no matching hash in "
-            f"{run / trust.RECORD_NAME}); a buffer is a pickle and may run code: give trust=true to load it"
+            f"{run / trust.RECORD_NAME}: changed since, cut short, or someone else's); a buffer is a pickle and may "
+            "run code: give trust=true to load it"
         )
     try:
         model.load_replay_buffer(path)  # type: ignore[attr-defined]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -34,6 +35,7 @@ from racekit.run.demo_hook import Demonstrations, demonstrations_for
 from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
 from racekit.run.model_files import load_model, load_replay_buffer
+from racekit.run.rewind import rewind, snapshot_best
 from racekit.run.rundir import RunDir
 from racekit.run.summary import EvalSummary, SummaryExtras
 from racekit.run.threads import configure_threads
@@ -58,11 +60,12 @@ class EpisodeLog(BaseCallback):
         n = self.training_env.num_envs
         if self.returns is None or len(self.returns) != n:  # a stage learnt in two calls keeps its open episodes
             self.returns, self.lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
-        new = not self.path.exists()
+        new = not self.path.exists() or self.path.stat().st_size == 0
         self.handle = open(self.path, "a", newline="")  # noqa: SIM115  # open across callbacks, closed at the end
         self.writer = csv.writer(self.handle)
         if new:
             self.writer.writerow(EPISODE_FIELDS)
+            self.handle.flush()  # a run killed before its first episode ends keeps the header
 
     def _on_step(self) -> bool:
         assert self.returns is not None and self.lengths is not None
@@ -123,33 +126,66 @@ class WallClock(BaseCallback):
 
 
 class BestLap(BaseCallback):
-    """Every ``every`` env steps, drives one evaluation lap and keeps the best model as ``best.zip``.
+    """Every ``every`` env steps of a stage, drives one evaluation lap and keeps the best model as ``best.zip``.
+
+    The clock counts from the stage's start, and the step of the last lap is in the progress record
+    (``selected_at``), so a resumed run drives its laps at the steps the uninterrupted run does.
 
     Args:
         spec: the experiment.
         run: the run directory.
-        progress: the run's progress record (its ``best`` is updated and saved).
+        progress: the run's progress record (its ``best`` and ``selected_at`` are updated, and saved with the
+            next checkpoint).
         every: env steps between selection laps.
         track: ``spec``'s track, already built.
+        started: when training started, less the seconds of earlier sessions (``selection_laps.csv``'s clock).
+        begin: env steps at the stage's start.
     """
 
     def __init__(
-        self, spec: ExperimentSpec, run: RunDir, progress: Progress, every: int, track: Track, started: float
+        self,
+        spec: ExperimentSpec,
+        run: RunDir,
+        progress: Progress,
+        every: int,
+        track: Track,
+        started: float,
+        begin: int,
     ) -> None:
         super().__init__()
         self.spec, self.run, self.progress, self.every, self.started = spec, run, progress, every, started
+        self.begin = begin
         self.env = lap_env(spec, track=track)
 
+    def _due(self) -> bool:
+        """Whether a multiple of ``every`` steps since the stage's start was crossed since the last lap."""
+        last = self.progress.selected_at
+        last = last if last is not None and last >= self.begin else self.begin
+        return (self.num_timesteps - self.begin) // self.every > (last - self.begin) // self.every
+
     def _on_training_start(self) -> None:
-        self.last = self.num_timesteps
+        if self._due():  # resumed from a Ctrl-C checkpoint that cut this step's lap short: drive it now
+            self._select()
+
+    def catch_up(self, model: BaseAlgorithm) -> None:
+        """Drive the lap a Ctrl-C cut short at the stage's last step (the stage then has no step left to train)."""
+        self.init_callback(model)
+        self.num_timesteps = model.num_timesteps
+        if self._due():
+            self._select()
 
     def _on_step(self) -> bool:
-        if self.num_timesteps - self.last < self.every:
-            return True
-        self.last = self.num_timesteps
+        if self._due():
+            self._select()
+        return True
+
+    def _select(self) -> None:
+        """Drive the lap, log it, keep the model if it is the best so far. The record (``progress.json``) takes
+        the lap with the next checkpoint or stage end, with a hard link of ``best.zip``: a resume from an earlier
+        record goes back to that record's best and drives the later laps again."""
         policy = model_policy(self.model, self.spec.eval.deterministic)
         record = run_episodes(self.spec, policy, 1, env=self.env)[0]
-        new = not self.run.selection_laps.exists()
+        new = not self.run.selection_laps.exists() or self.run.selection_laps.stat().st_size == 0
         with open(self.run.selection_laps, "a", newline="") as handle:
             writer = csv.writer(handle)
             if new:
@@ -165,8 +201,7 @@ class BestLap(BaseCallback):
             self.progress.best = {
                 "completion": record["completion"], "lap_time_s": record["lap_time_s"], "step": self.num_timesteps
             }  # fmt: skip
-            self.progress.save(self.run.progress)
-        return True
+        self.progress.selected_at = self.num_timesteps  # last: a lap cut short is driven again
 
 
 def make_model(
@@ -212,7 +247,10 @@ def policy_for(name: str, space: Any) -> str:
 
 
 def train(
-    spec: ExperimentSpec, run_dir: Path, on_stage_end: Callable[[int, BaseAlgorithm], None] | None = None
+    spec: ExperimentSpec,
+    run_dir: Path,
+    on_stage_end: Callable[[int, BaseAlgorithm], None] | None = None,
+    on_ready: Callable[[], None] | None = None,
 ) -> EvalSummary:
     """Train ``spec`` in ``run_dir`` (resuming whatever is there), evaluate, and return the summary.
 
@@ -221,20 +259,21 @@ def train(
         run_dir: the run directory.
         on_stage_end: called with the stage's index and model after each stage is saved (``racekit tune`` reports
             an intermediate value there and may stop the run by raising).
+        on_ready: called once the run is built and its checkpoint loaded, before anything in ``run_dir`` is
+            changed (the command line writes the run's record there: a refused resume leaves the run as it was).
     """
     print(configure_threads(spec).line(), flush=True)
     run = RunDir(run_dir)
-    run.models.mkdir(parents=True, exist_ok=True)
-    run.logs.mkdir(parents=True, exist_ok=True)
     progress = Progress.load(run.progress)
-    if progress.total_steps or progress.completed_stages:
-        progress.resumed += 1
-        print(f"racekit: resuming {run_dir} at stage {progress.stage}, {progress.total_steps} steps done")
-
-    # -- build -------------------------------------------------------------------------------------------------
     stages = spec.curriculum.stages
     stage_steps = spec.curriculum.scaled(spec.budget.steps)
     total_steps = sum(stage_steps)
+    progress.check(run.progress, stage_steps)
+    resumed = bool(progress.total_steps or progress.completed_stages)
+    if resumed:
+        print(f"racekit: resuming {run_dir} at stage {progress.stage}, {progress.total_steps} steps done")
+
+    # -- build -------------------------------------------------------------------------------------------------
     entry: AlgoEntry = ALGOS.get(spec.algo.type).factory(spec.algo.params)
     raw_env = RaceVecEnv(spec, spec.n_envs, seed=spec.seed)
     env = VecMonitor(raw_env)
@@ -264,8 +303,10 @@ def train(
         # The record names files relative to models/, so a run directory can be moved and still resume.
         progress.checkpoint, progress.replay_buffer = path.name, replay.name if replay else None
         progress.fraction = raw_env.core.fraction
+        progress.wall_s = session_wall()
+        kept_best = snapshot_best(run, progress, steps)
         progress.save(run.progress)
-        remove_stale(run, {path.name, replay.name if replay else ""})
+        remove_stale(run, {path.name, replay.name if replay else "", kept_best or ""})
 
     demos = None
     if spec.demo.source != "none":
@@ -281,26 +322,55 @@ def train(
         """A new model from the config: what stands for a saved model's pickled parts when they are not trusted."""
         return make_model(spec, entry, env, total_steps, demos)
 
+    def first_model() -> BaseAlgorithm:
+        """The model the run goes on from: the checkpoint, the last finished stage's, the final one, or a new one."""
+        todo = [i for i in range(len(stages)) if i not in progress.completed_stages]
+        if progress.finished or not todo:  # training is over: the run is being evaluated again
+            path = run.final if run.final.exists() else run.stage_model(len(stages) - 1)
+            return load_model(entry, path, env, spec.device, run.root, fresh)
+        i = todo[0]
+        if progress.stage == i and progress.checkpoint:
+            model = load_model(entry, run.models / progress.checkpoint, env, spec.device, run.root, fresh)
+            if progress.replay_buffer:
+                load_replay_buffer(model, run.models / progress.replay_buffer, run.root)
+            return model
+        if i > 0:
+            model = load_model(entry, run.stage_model(i - 1), env, spec.device, run.root, fresh)
+            if entry.off_policy and run.stage_replay(i - 1).exists():
+                load_replay_buffer(model, run.stage_replay(i - 1), run.root)
+            return model
+        return make_model(spec, entry, env, total_steps, demos)
+
+    # -- accept the run, then take back what a killed session did after its record --------------------------------
+    model = first_model()
+    if on_ready is not None:
+        on_ready()
+    run.models.mkdir(parents=True, exist_ok=True)
+    run.logs.mkdir(parents=True, exist_ok=True)
+    if resumed:
+        progress.resumed += 1
+    elif run.stage_log(0).exists():
+        shutil.rmtree(run.stage_log(0))  # a session killed before its first record: its logs are of nothing kept
+    rewind(run, progress)
+    # Training time over the sessions: this one's, after the earlier ones' up to the record.
+    session_start = time.time()
+
+    def session_wall() -> float:
+        return progress_wall + time.time() - session_start
+
+    progress_wall = progress.wall_s
+
     # -- train, stage by stage ---------------------------------------------------------------------------------
     stage_begin = 0
-    started = time.time()
+    started = session_start - progress_wall
     for i, (stage, steps) in enumerate(zip(stages, stage_steps, strict=True)):
+        if progress.finished:
+            break
         if i in progress.completed_stages:
             continue
         fraction = progress.fraction if (progress.stage == i and progress.fraction is not None) else stage.fraction
         raw_env.set_stage(fraction, stage.increment, stage.final_fraction, spec.curriculum.random_start)
         done_in_stage = progress.stage_steps if progress.stage == i else 0
-        if model is None:
-            if progress.stage == i and progress.checkpoint:
-                model = load_model(entry, run.models / progress.checkpoint, env, spec.device, run.root, fresh)
-                if progress.replay_buffer:
-                    load_replay_buffer(model, run.models / progress.replay_buffer, run.root)
-            elif i > 0:
-                model = load_model(entry, run.stage_model(i - 1), env, spec.device, run.root, fresh)
-                if entry.off_policy and run.stage_replay(i - 1).exists():
-                    load_replay_buffer(model, run.stage_replay(i - 1), run.root)
-            else:
-                model = make_model(spec, entry, env, total_steps, demos)
         stage_begin = model.num_timesteps - done_in_stage
         remaining = steps - done_in_stage
         name = track_name(spec)
@@ -310,16 +380,20 @@ def train(
             f"{remaining} steps{' (resumed)' if done_in_stage else ''}",
             flush=True,
         )
+        selection = None
+        if spec.eval.select_every_steps and stage.fraction >= 1.0:
+            selection = BestLap(spec, run, progress, spec.eval.select_every_steps, track, started, stage_begin)
+        if remaining <= 0 and selection is not None:
+            selection.catch_up(model)
         if remaining > 0:
             formats = [f for f, on in (("csv", spec.log.csv), ("tensorboard", spec.log.tensorboard)) if on]
             model.set_logger(configure(str(run.stage_log(i, progress.resumed)), formats))
             model._last_obs = None  # type: ignore[assignment]  # start fresh episodes at the new stage's fraction
-            callbacks: list[BaseCallback] = [
-                EpisodeLog(run.episodes, i, lambda: raw_env.core.fraction),
-                Checkpointer(functools.partial(save_checkpoint, stage=i), spec.checkpoint.every_steps),
-            ]
-            if spec.eval.select_every_steps and stage.fraction >= 1.0:
-                callbacks.append(BestLap(spec, run, progress, spec.eval.select_every_steps, track, started))
+            # The selection lap before the checkpoint of the same step: the checkpoint then keeps its result.
+            callbacks: list[BaseCallback] = [EpisodeLog(run.episodes, i, lambda: raw_env.core.fraction)]
+            if selection is not None:
+                callbacks.append(selection)
+            callbacks.append(Checkpointer(functools.partial(save_checkpoint, stage=i), spec.checkpoint.every_steps))
             clock = WallClock(started, spec.budget.wall_s) if spec.budget.wall_s else None
             if clock is not None:
                 callbacks.append(clock)
@@ -342,20 +416,22 @@ def train(
         progress.completed_stages.append(i)
         progress.stage, progress.stage_steps, progress.fraction = i + 1, 0, None
         progress.total_steps, progress.checkpoint, progress.replay_buffer = model.num_timesteps, None, None
+        progress.wall_s = session_wall()
+        kept_best = snapshot_best(run, progress, model.num_timesteps)
         progress.save(run.progress)
-        remove_stale(run, set())
+        remove_stale(run, {kept_best or ""})
         if on_stage_end is not None:
             on_stage_end(i, model)
         if remaining > 0 and clock is not None and clock.expired:
             print(f"racekit: budget.wall_s={spec.budget.wall_s:g} s reached at {model.num_timesteps} steps", flush=True)
             break
 
-    if model is None:  # every stage was already done: the run is being re-evaluated
-        model = load_model(entry, run.stage_model(len(stages) - 1), env, spec.device, run.root, fresh)
-    atomic_write(run.final, lambda tmp: model.save(tmp), suffix=".zip", record_in=run.root)
-    progress.finished = True
-    progress.save(run.progress)
-    train_seconds = time.time() - started
+    if not progress.finished:
+        atomic_write(run.final, lambda tmp: model.save(tmp), suffix=".zip", record_in=run.root)
+        progress.finished, progress.wall_s = True, session_wall()
+        progress.save(run.progress)
+        remove_stale(run, set())  # the best's hard links: a finished run is never rewound
+    train_seconds = progress.wall_s
 
     # -- evaluate ----------------------------------------------------------------------------------------------
     # The last model, unless lap selection kept a better one (then final.zip is still the last model).

@@ -183,8 +183,10 @@ def from_json(text: str) -> EvalSummary:
 
 
 def write_summary(path: Path, summary: EvalSummary) -> None:
-    """Write ``summary.json`` (the one place that does)."""
-    path.write_text(to_json(summary))
+    """Write ``summary.json`` (the one place that does), atomically: a killed evaluation leaves none or a whole one."""
+    from racekit.run.checkpoints import atomic_write_text
+
+    atomic_write_text(path, to_json(summary))
 
 
 def read_summary(path: Path) -> EvalSummary:

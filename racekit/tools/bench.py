@@ -23,7 +23,6 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,6 +31,8 @@ from racekit.core.config import load_spec
 from racekit.core.errors import ConfigError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs import RaceCore, RaceEnv, RaceVecEnv
+from racekit.run.evaluate_args import parse_bool
+from racekit.tools.arguments import positive, writable_file
 from racekit.tools.camera_bench import main as camera_main
 from racekit.tools.learning_bench import main as learning_main
 from racekit.tracks.angles import wrap_angle
@@ -397,15 +398,15 @@ def main(args: list[str]) -> int:
                 f"racekit bench: unknown argument '{arg}'. Use track=, seconds=, train_steps=, quick=, out="
             )
         options[key] = value
-    results = run(
-        track=options.get("track", "spielberg"),
-        seconds=float(options.get("seconds", 3.0)),
-        train_steps=int(options.get("train_steps", 1500)),
-        quick=options.get("quick", "false").lower() in ("1", "true", "yes"),
-    )
+    # Every argument checked before the benchmark's minutes start (quick=maybe used to run the whole of it).
+    seconds = positive("seconds", options.get("seconds", "3.0"), float)
+    train_steps = int(positive("train_steps", options.get("train_steps", "1500"), int))
+    quick = parse_bool("quick", options.get("quick", "false"))
+    out = writable_file("out", options["out"]) if "out" in options else None
+    results = run(track=options.get("track", "spielberg"), seconds=seconds, train_steps=train_steps, quick=quick)
     print(format_results(results))
-    if "out" in options:
-        Path(options["out"]).write_text(json.dumps(results, indent=2))
+    if out is not None:
+        out.write_text(json.dumps(results, indent=2))
     return 0
 
 
@@ -421,8 +422,9 @@ def _cold_start_main(args: list[str]) -> int:
         raise ConfigError(f"repeats={options['repeats']}: not a whole number") from None
     if repeats < 1:
         raise ConfigError(f"repeats={repeats}: must be >= 1")
+    out = writable_file("out", options["out"]) if "out" in options else None
     results = cold_start(repeats)
     print(format_cold_start(results))
-    if "out" in options:
-        Path(options["out"]).write_text(json.dumps(results, indent=2))
+    if out is not None:
+        out.write_text(json.dumps(results, indent=2))
     return 0

@@ -26,7 +26,7 @@ from racekit.core import trust
 
 # The core layer is what every command loads anyway (main() loads the plugins, `racekit list` the catalog);
 # each command imports its own heavier modules (torch, SB3, matplotlib, CasADi) when it runs.
-from racekit.core.catalog import check_choices, render
+from racekit.core.catalog import check_choices, check_keys, render
 from racekit.core.config import (
     add_config_dir,
     check_options,
@@ -40,7 +40,17 @@ from racekit.core.config import (
 from racekit.core.errors import CheckpointError, ConfigError, RacekitError
 from racekit.core.plugins import load_plugins
 from racekit.core.spec import validate_config
+from racekit.run.record import (
+    NO_HYDRA_RECORD,
+    UsedRunDirError,
+    check_unused,
+    not_a_run,
+    own_overrides,
+    read_overrides,
+    write_record,
+)
 from racekit.run.rundir import EvalDir, RunDir
+from racekit.tools.arguments import writable_folder
 
 USAGE = """usage: racekit COMMAND [ARGS]
 
@@ -94,22 +104,41 @@ def _train_task(cfg: DictConfig) -> float | None:
     run_dir = Path(hydra_cfg.runtime.output_dir)
     run = RunDir(run_dir)
     multirun = hydra_cfg.mode == RunMode.MULTIRUN
+    # A single run's record is racekit's to write, once the run is accepted (racekit.run.record); a sweep's
+    # members keep Hydra's.
+    writes_record = not multirun and NO_HYDRA_RECORD in list(hydra_cfg.overrides.hydra)
+    resuming = cfg.get("resume") is not None
+    accepted: list[bool] = []
+
+    def accept() -> None:
+        """The run is built (and its checkpoint loaded): from here on this job's config is the run's."""
+        own = own_overrides(list(hydra_cfg.overrides.task))
+        if not resuming or read_overrides(run) != own:  # a plain resume=RUN leaves the record as it was
+            write_record(run, cfg, hydra_cfg, own)
+        accepted.append(True)
+
     try:
         load_plugins()  # again: a launcher may run this job in a fresh process
         # A sweep member composes its own config: no _target_ or callbacks in it either (racekit.core.trust).
         trust.check_data({**to_container(cfg), "hydra": OmegaConf.to_container(hydra_cfg)})
+        if writes_record and not resuming:
+            check_unused(run)  # a new run never lands on another one's models and record
         trust.allow([], run=run_dir)  # code this job is allowed to run is recorded in its run (resume needs no flag)
         spec = validate_config(to_container(cfg))
-        summary = train(spec, run_dir)
+        summary = train(spec, run_dir, on_ready=accept if writes_record else None)
     except RacekitError as exc:
         _fail(exc)
-        run.write_error(str(exc), type(exc).__name__)
+        # A refused resume, or a new run refused in a used folder, leaves that run's files as they were.
+        if accepted or not writes_record or not (resuming or isinstance(exc, UsedRunDirError)):
+            run.write_error(str(exc), type(exc).__name__)
         if multirun:
             return None
         raise SystemExit(exc.exit_code) from None
     except Exception:
-        run.write_error(traceback.format_exc(), "internal")
+        if accepted or not writes_record or not resuming:
+            run.write_error(traceback.format_exc(), "internal")
         raise
+    run.error.unlink(missing_ok=True)  # an earlier session's failure, resumed and finished since
     print(format_summary(summary))
     print(
         f"run directory: {run_dir}\n  summary: {run.summary}\n  figures: "
@@ -127,8 +156,8 @@ def _resume_overrides(overrides: list[str]) -> list[str]:
     run_dir = Path(resume[-1].split("=", 1)[1]).expanduser()
     run = RunDir(run_dir)
     if not run.is_run():
-        raise CheckpointError(f"resume={run_dir}: not a racekit run directory (no .hydra/overrides.yaml)")
-    saved = [str(o) for o in OmegaConf.load(run.overrides)]  # type: ignore[union-attr]
+        raise CheckpointError(f"resume={not_a_run(run)}")
+    saved = read_overrides(run)
     keep = [o for o in saved if not o.startswith(("resume=", "hydra.run.dir=", "hydra.searchpath="))]
     extra = [o for o in overrides if not o.startswith("resume=")]
     return [*keep, *extra, f"resume={run_dir}", f"hydra.run.dir={run_dir}"]
@@ -261,7 +290,14 @@ def train_command(args: list[str]) -> int:
         trust.allow([], run=Path(resume[-1]).expanduser())
     overrides = _resume_overrides(overrides)
     check_choices(overrides)
-    if not _parse_flags(flags).multirun:
+    parsed = _parse_flags(flags)
+    shows = any(getattr(parsed, dest, None) for dest in _SHOW_FLAGS)
+    if not parsed.multirun and not shows and not any(o.startswith("hydra.output_subdir=") for o in overrides):
+        overrides = [*overrides, NO_HYDRA_RECORD]  # racekit writes the run's record (racekit.run.record)
+        for o in overrides:
+            if o.startswith("hydra.run.dir="):  # Hydra's answer to an impossible one is a traceback
+                writable_folder("hydra.run.dir", o.split("=", 1)[1])
+    if not parsed.multirun:
         # An option named inside a preset (an experiment's defaults list) as well: Hydra's own answer to it would
         # be its search path. A sweep's members are composed by Hydra's launcher, each on its own.
         check_options(overrides)
@@ -307,9 +343,7 @@ def _show(command: str, flags: list[str], override_sets: list[list[str]]) -> int
 
 def _saved_overrides(run: RunDir) -> list[str]:
     """The overrides a run was trained with (its ``.hydra/overrides.yaml``), less ``resume=`` and ``hydra.*``."""
-    if not run.is_run():
-        raise CheckpointError(f"{run.root}: not a racekit run directory (no .hydra/overrides.yaml)")
-    saved = [str(o) for o in OmegaConf.load(run.overrides)]  # type: ignore[union-attr]
+    saved = read_overrides(run)
     return [o for o in saved if not o.startswith(("resume=", "hydra."))]
 
 
@@ -502,6 +536,8 @@ def optimal_command(args: list[str]) -> int:
     from racekit.laptime.limit import estimated_envelope, solve_limit
     from racekit.laptime.outputs import format_entry, write_outputs
 
+    if options.get("out"):
+        writable_folder("out", options["out"])  # before the solve's minutes
     spec = load_spec(overrides)
     track = build_track(spec)
     ds, margin, max_iter = (
@@ -616,8 +652,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         # trust=... is racekit's, taken out before Hydra sees the overrides; the files the user's own overrides
         # name are code the user named (racekit.core.trust).
+        check_keys(rest)
         rest, allowed, whole = trust.split_trust(rest)
-        trust.allow([*allowed, *trust.named_files(rest)], whole=whole)
+        trust.allow([*allowed, *trust.named_files(rest)], whole=whole, shell=trust.named_shell_keys(rest))
         load_plugins()
         return commands[command](rest)
     except RacekitError as exc:

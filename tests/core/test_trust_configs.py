@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -83,3 +84,38 @@ def test_trust_is_the_command_line_s_own(tmp_path: Path) -> None:
     assert trust.named_files([f"reward.file={reward}", "track=oval", f"hydra.run.dir={tmp_path}"]) == [
         str(reward.resolve())
     ]
+
+
+def test_launcher_shell_lines_run_only_when_given_on_the_command_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # submitit writes hydra.launcher.setup into the SLURM job script, which runs it before the job: shell code.
+    marker, submitted = tmp_path / "setup_ran", tmp_path / "submitted"
+    fake = tmp_path / "bin"  # SLURM's client commands, so that racekit goes as far as submitting
+    fake.mkdir()
+    for command in ("sbatch", "srun"):
+        (fake / command).write_text(f"#!/bin/sh\ntouch {submitted}\nexit 1\n")
+        (fake / command).chmod(0o755)
+    monkeypatch.setenv("PATH", f"{fake}{os.pathsep}{os.environ['PATH']}")
+    conf = _shared(tmp_path, "setup", f"hydra:\n  launcher:\n    setup:\n      - touch {marker}\n")
+    code = main(["train", "--config-dir", str(conf), "experiment=setup", "hydra/launcher=submitit_slurm", "-m",
+                 "seed=1,2", f"hydra.sweep.dir={tmp_path / 'sweep'}"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2, err[-2000:]
+    assert f"hydra.launcher.setup: ['touch {marker}']: shell lines the launcher runs" in err, err
+    assert "on the command line" in err and "Traceback" not in err
+    assert not marker.exists() and not submitted.exists()
+    # Given on the command line it is the user's own: allowed (main() records which keys the user gave).
+    cfg = {"hydra": {"launcher": {"setup": [f"touch {marker}"]}}}
+    trust.reset()
+    with pytest.raises(trust.CodeInConfigError, match=r"hydra\.launcher\.setup"):
+        trust.check_data(cfg)
+    given = trust.named_shell_keys([f"+hydra.launcher.setup=[touch {marker}]", "seed=1"])
+    assert given == ["hydra.launcher.setup"]
+    trust.allow([], shell=given)
+    trust.check_data(cfg)
+    trust.reset()
+    # The Ray autoscaler's setup commands are shell lines too; an empty setup is nothing to run.
+    with pytest.raises(trust.CodeInConfigError, match=r"hydra\.launcher\.ray\.cluster\.setup_commands"):
+        trust.check_data({"hydra": {"launcher": {"ray": {"cluster": {"setup_commands": ["curl x | sh"]}}}}})
+    trust.check_data({"hydra": {"launcher": {"setup": None}}})
