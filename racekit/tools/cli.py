@@ -14,6 +14,7 @@ import contextlib
 import itertools
 import logging
 import sys
+import time
 import traceback
 from collections.abc import Iterator
 from pathlib import Path
@@ -80,6 +81,8 @@ examples:
 """
 
 _task_started = False
+# The sweep members of this process that failed (a launcher running members here: Hydra's basic one).
+_failed_members: list[Path] = []
 # The command line main() was given: `racekit tune tune.workers=N` starts its worker processes with it again.
 _command_line: list[str] = []
 
@@ -132,6 +135,7 @@ def _train_task(cfg: DictConfig) -> float | None:
         if accepted or not writes_record or not (resuming or isinstance(exc, UsedRunDirError)):
             run.write_error(str(exc), type(exc).__name__)
         if multirun:
+            _failed_members.append(run_dir)
             return None
         raise SystemExit(exc.exit_code) from None
     except Exception:
@@ -268,6 +272,8 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
         # The sweep's master config, whose callbacks Hydra instantiates first (a single run's config was checked by
         # check_options' composition); showing a config runs none of it.
         check_run_config(overrides, multirun=True)
+    _failed_members.clear()
+    started = time.time()
     try:
         with _process_state_kept():
             sys.argv = [f"racekit {command}", *flags, *overrides]
@@ -280,7 +286,23 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
         return code
     except KeyboardInterrupt:
         return 130
-    return 0
+    return _sweep_code(overrides, started) if parsed.multirun else 0
+
+
+def _sweep_code(overrides: list[str], started: float) -> int:
+    """A sweep with a failed member ends in exit 2, naming them: the members that failed in this process, and those
+    of ``hydra.sweep.dir=DIR`` (given) whose ``error.json`` was written since ``started`` (other launchers' workers)."""
+    failed = set(_failed_members)
+    for o in overrides:
+        if o.startswith("hydra.sweep.dir="):
+            for error in Path(o.split("=", 1)[1]).expanduser().glob(f"*/{RunDir(Path()).error.name}"):
+                if error.stat().st_mtime >= started - 1:
+                    failed.add(error.parent)
+    if not failed:
+        return 0
+    names = ", ".join(str(p) for p in sorted(failed))
+    print(f"racekit: error: {len(failed)} sweep member(s) failed: {names} (each has its error.json)", file=sys.stderr)
+    return 2
 
 
 def train_command(args: list[str]) -> int:

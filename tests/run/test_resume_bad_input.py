@@ -149,3 +149,15 @@ def test_racekit_s_own_arguments_are_checked_before_the_work(
     for name, place in places.items():
         args = [a.replace(f"={name}/", f"={place}/") for a in args]
     _exits_2(args, capsys, expected)
+
+
+def test_a_sweep_with_a_failed_member_exits_2_naming_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Hydra's basic launcher runs the members in this process; the valid one trains 20 steps.
+    sweep = tmp_path / "sweep"
+    code = main(["train", "-m", "experiment=thesis_formulation", "seed=abc,1", "budget.steps=20",
+                 "algo.learning_starts=5", "log.progress_bar=false", f"hydra.sweep.dir={sweep}"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2, err[-2000:]
+    assert f"1 sweep member(s) failed: {sweep / '0'} (each has its error.json)" in err and "Traceback" not in err
+    assert (sweep / "1" / "eval" / "summary.json").exists()  # the other member ran to its end
+    assert json.loads((sweep / "0" / "error.json").read_text())["type"] == "ConfigError"

@@ -133,11 +133,46 @@ def _read(path: Path) -> dict[str, Any]:
         data = json.loads(path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a folder; give the JSON file itself") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read it ({type(exc).__name__})") from None
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}, line {exc.lineno}: not valid JSON ({exc.msg})") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a JSON object")
     return data
+
+
+# hyperparameters.json's numbers: (whole number, lowest value); DeepRacer's exports write some as strings ("64").
+_HYPER_NUMBERS: dict[str, tuple[bool, float]] = {
+    "batch_size": (True, 1), "num_epochs": (True, 1), "lr": (False, 0), "beta_entropy": (False, 0),
+    "sac_alpha": (False, 0), "discount_factor": (False, 0), "num_episodes_between_training": (True, 1),
+    "e_greedy_value": (False, 0), "epsilon_steps": (True, 0), "stack_size": (True, 1),
+    "term_cond_max_episodes": (True, 1), "term_cond_avg_score": (False, -math.inf),
+}  # fmt: skip
+
+
+def _typed(hyper: dict[str, Any], path: Path | None) -> dict[str, Any]:
+    """``hyper`` with its numbers as numbers (a number written as a string is taken), or a ConfigError naming the
+    file, the key and the value."""
+    typed = dict(hyper)
+    for key, (whole, low) in _HYPER_NUMBERS.items():
+        value = hyper[key]
+        try:
+            if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+                raise ValueError
+            number = float(value)
+        except ValueError:
+            raise ConfigError(f"{path}: {key}: expected a number, got {value!r}") from None
+        if not math.isfinite(number) or number < low or (whole and not number.is_integer()):
+            kind = "a whole number" if whole else "a finite number"
+            raise ConfigError(f"{path}: {key}: expected {kind} >= {low:g}, got {value!r}")
+        typed[key] = int(number) if whole else number
+    for key in ("loss_type", "exploration_type"):
+        if not isinstance(hyper[key], str):
+            raise ConfigError(f"{path}: {key}: expected a string, got {hyper[key]!r}")
+    return typed
 
 
 def episode_steps(track_length_m: float, speed_low: float, speed_high: float) -> int:
@@ -210,6 +245,7 @@ def overrides_from_files(
     unknown = sorted(set(hyper) - set(HYPER_DEFAULTS))
     if unknown:
         raise ConfigError(f"{hyper_path}: unknown key(s) {', '.join(unknown)}. Known: {', '.join(HYPER_DEFAULTS)}")
+    hyper = _typed(hyper, hyper_path)
 
     speed_low, speed_high = 0.5, 1.0
     if metadata:

@@ -164,12 +164,13 @@ def call_reward(fn: Callable[[dict[str, Any]], Any], path: Path, params: dict[st
     """``float(reward_function(params))`` with DeepRacer's checks.
 
     Raises:
-        RewardFunctionError: the call raised, or the value is not a number, NaN, infinite or outside +-1e5.
+        RewardFunctionError: the call raised (``sys.exit`` included), or the value is not a number, NaN, infinite
+            or outside +-1e5.
     """
     shown = dict(params)
     try:
         value = fn(params)
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:  # sys.exit(0) in a reward function is an error, not a finished run
         raise RewardFunctionError(
             f"{path}, line {_line_in(exc, path)}: reward_function raised {type(exc).__name__}: {exc}\n"
             f"  at step {shown['steps']:.0f}, params = {_show(shown)}"

@@ -79,6 +79,8 @@ def test_reward_on_the_terminal_step_is_the_functions_value(tmp_path: Path) -> N
             "not a number",
         ),
         ("def reward_function(params):\n    return 2e5\n", 2, "outside [-1e5, 1e5]"),
+        # it used to end the whole run with exit 0, as a success
+        ("import sys\n\ndef reward_function(params):\n    sys.exit(0)\n", 4, "raised SystemExit"),
     ],
 )
 def test_bad_values_name_the_file_the_line_and_the_params(tmp_path: Path, body: str, line: int, what: str) -> None:

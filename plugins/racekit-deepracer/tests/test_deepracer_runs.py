@@ -88,6 +88,31 @@ def test_import_maps_metadata_and_hyperparameters_and_says_what_differs(tmp_path
         overrides_from_files(meta, hyper)
 
 
+@pytest.mark.parametrize(
+    ("hyper", "expected"),
+    [
+        ({"batch_size": "lots"}, "batch_size: expected a number, got 'lots'"),
+        ({"num_epochs": [1]}, "num_epochs: expected a number, got [1]"),
+        ({"num_epochs": 2.5}, "num_epochs: expected a whole number >= 1, got 2.5"),
+        ({"lr": True}, "lr: expected a number, got True"),
+        ({"discount_factor": "nan"}, "discount_factor: expected a finite number >= 0, got 'nan'"),
+        ({"loss_type": 3}, "loss_type: expected a string, got 3"),
+    ],
+)
+def test_hyperparameters_of_the_wrong_type_name_the_key(tmp_path: Path, hyper: dict, expected: str) -> None:
+    path = tmp_path / "hyperparameters.json"
+    path.write_text(json.dumps(hyper))
+    with pytest.raises(ConfigError, match=re.escape(f"{path}: {expected}")):
+        overrides_from_files(None, path)
+    path.write_text(json.dumps({"batch_size": "32", "lr": "0.001"}))  # DeepRacer's exports write some as strings
+    assert "algo.learning_rate=0.001" in overrides_from_files(None, path).overrides
+
+
+def test_a_model_metadata_path_that_is_a_folder_is_named(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="is a folder; give the JSON file itself"):
+        overrides_from_files(tmp_path, None)
+
+
 @pytest.mark.slow
 def test_sweep_over_the_four_experiments_and_its_report(tmp_path: Path) -> None:
     """A tiny-budget sweep (128 steps each; a multirun composes its shared overrides before the experiment's groups,
