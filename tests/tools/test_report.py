@@ -140,7 +140,9 @@ def test_report_over_a_submitit_multirun_with_a_failed_member(tmp_path: Path) ->
         "train", "-m", "observation.lidar.rays=31,0", *QUICK, "hydra/launcher=submitit_local",
         f"hydra.sweep.dir={sweep}", cwd=tmp_path,
     )  # fmt: skip
-    assert result.returncode == 0, result.stderr[-3000:]
+    # The sweep ends in exit 2 naming the failed member (issue 17: it exited 0); the other member ran to its end.
+    assert result.returncode == 2, result.stderr[-3000:]
+    assert f"1 sweep member(s) failed: {sweep / '1'}" in result.stderr
     assert (sweep / "0" / "eval" / "summary.json").exists()
     assert "observation.lidar.rays" in json.loads((sweep / "1" / "error.json").read_text())["error"]
     report = run_racekit("report", str(sweep), cwd=tmp_path)
