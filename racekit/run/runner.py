@@ -285,16 +285,25 @@ def train(
     track = raw_env.core.track  # built once: the selection laps and the evaluation drive the same one
     if spec.curriculum.random_start.enabled and spec.curriculum.random_start.from_plan:
         # Each track's own plan (a set's members each on their own spec, as their limits are solved and cached).
-        plans = [start_plan_for(alone, t) for (_, alone), t in zip(spec.per_track(), raw_env.core.tracks, strict=True)]
-        raw_env.core.set_start_plans(plans)
-        for (member, _), plan in zip(spec.per_track(), plans, strict=True):
-            where = f" on {member}" if len(plans) > 1 else ""
+        members = spec.per_track()
+        if len(members) > 1:
+            print(
+                f"racekit: the limit's plan of each of the set's {len(members)} tracks: read from the cache, or "
+                "solved once (seconds to minutes a track on first use)",
+                flush=True,
+            )
+        plans = []
+        for i, ((member, alone), t) in enumerate(zip(members, raw_env.core.tracks, strict=True)):
+            plan = start_plan_for(alone, t)
+            plans.append(plan)
+            where = f" on {member} ({i + 1}/{len(members)})" if len(members) > 1 else ""
             print(
                 f"racekit: training starts on the limit's plan{where} ({len(plan)} points)"
                 if plan is not None
                 else f"racekit: no plan of the limit for this backend{where}: training starts on the centre line",
                 flush=True,
             )
+        raw_env.core.set_start_plans(plans)
     model: BaseAlgorithm | None = None
 
     def save_checkpoint(model: BaseAlgorithm, stage: int) -> None:
