@@ -477,10 +477,11 @@ def _mixed_main(args: list[str]) -> int:
         seconds, cars = float(options.get("seconds", "6")), int(options.get("cars", "256"))
     except ValueError:
         raise ConfigError("racekit bench mixed: seconds= takes a number and cars= a whole number") from None
+    out = writable_file("out", options["out"]) if "out" in options else None
     result = mixed_bench(seconds, n=cars)
     print("\n".join(format_mixed(result)[1:]))
-    if "out" in options:
-        Path(options["out"]).write_text(json.dumps(result, indent=2))
+    if out is not None:
+        out.write_text(json.dumps(result, indent=2))
     return 0
 
 

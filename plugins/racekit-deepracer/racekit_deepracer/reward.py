@@ -19,11 +19,14 @@ does not.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import math
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import CodeType, FrameType
 from typing import Any, Literal, get_args
@@ -68,6 +71,11 @@ class DeepRacerRewardParams(TermParams):
             ``RUN_DIR/deepracer/`` (:mod:`racekit_deepracer.simtrace`); the model's ``model_metadata.json`` and
             ``hyperparameters.json`` are written either way (:mod:`racekit_deepracer.modelfiles`).
         episodes_per_iteration: training episodes per sim-trace CSV (DeepRacer's num_episodes_between_training).
+        time_limit_s: the most one call of the function may take, s; past it the run stops with an error naming
+            the line it was on (a function that loops forever would hang the run). DeepRacer's simulator has no
+            such limit (its step waits); racekit's default is generous: the shipped functions take microseconds.
+            None: no limit. Enforced with a timer signal, so in the main thread only (where ``racekit train`` calls
+            it).
     """
 
     file: str | None = None
@@ -75,6 +83,7 @@ class DeepRacerRewardParams(TermParams):
     when: Literal["no_failure", "failure", "always"] = "always"
     simtrace: bool = True
     episodes_per_iteration: int = Field(20, ge=1)
+    time_limit_s: float | None = Field(1.0, gt=0.0)
 
     @model_validator(mode="after")
     def _one_source(self) -> DeepRacerRewardParams:
@@ -160,16 +169,58 @@ def _show(params: dict[str, Any]) -> str:
     return repr(shown)
 
 
-def call_reward(fn: Callable[[dict[str, Any]], Any], path: Path, params: dict[str, Any]) -> float:
+class RewardTimeout(BaseException):
+    """Raised inside a reward function that ran past its time limit (not an ``Exception``: a function's own
+    ``except Exception`` must not swallow it)."""
+
+
+@contextlib.contextmanager
+def time_limit(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`RewardTimeout` in the code inside if it runs longer than ``seconds`` (None: no limit).
+
+    A one-shot ``ITIMER_REAL`` timer (two system calls a call) interrupts the main thread wherever it is, a loop
+    without a function call included; in other threads, and where there are no timer signals, nothing is limited.
+    """
+    if seconds is None or threading.current_thread() is not threading.main_thread() or not hasattr(signal, "SIGALRM"):
+        yield
+        return
+
+    def expire(signum: int, frame: FrameType | None) -> None:
+        raise RewardTimeout(f"took longer than {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def call_reward(
+    fn: Callable[[dict[str, Any]], Any], path: Path, params: dict[str, Any], time_limit_s: float | None = None
+) -> float:
     """``float(reward_function(params))`` with DeepRacer's checks.
 
+    Args:
+        fn: the reward function.
+        path: its file (named in errors).
+        params: DeepRacer's params of one car.
+        time_limit_s: the most the call may take, s (None: no limit).
+
     Raises:
-        RewardFunctionError: the call raised (``sys.exit`` included), or the value is not a number, NaN, infinite
-            or outside +-1e5.
+        RewardFunctionError: the call raised (``sys.exit`` included) or ran past ``time_limit_s``, or the value
+            is not a number, NaN, infinite or outside +-1e5.
     """
     shown = dict(params)
     try:
-        value = fn(params)
+        with time_limit(time_limit_s):
+            value = fn(params)
+    except RewardTimeout as exc:
+        raise RewardFunctionError(
+            f"{path}, line {_line_in(exc, path)}: reward_function {exc} (reward.time_limit_s={time_limit_s:g}; "
+            f"a loop that never ends?)\n  at step {shown['steps']:.0f}, params = {_show(shown)}"
+        ) from None
     except (Exception, SystemExit) as exc:  # sys.exit(0) in a reward function is an error, not a finished run
         raise RewardFunctionError(
             f"{path}, line {_line_in(exc, path)}: reward_function raised {type(exc).__name__}: {exc}\n"
@@ -216,7 +267,7 @@ def deepracer(params: DeepRacerRewardParams, world: World) -> RewardTerm:
             fns.append(load_reward_function(path, copy=len(fns)))
         for i in np.flatnonzero(ctx.steps >= 2):  # the prepare step (steps == 1) is not rewarded
             car = batch.as_dict(int(i))
-            out[i] = call_reward(fns[i], path, car)
+            out[i] = call_reward(fns[i], path, car, params.time_limit_s)
         session.last_reward = out
         if root is not None:
             # Episodes from the start line (random_start None: evaluation laps) go to an evaluation trace.

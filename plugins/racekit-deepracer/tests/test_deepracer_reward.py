@@ -81,11 +81,18 @@ def test_reward_on_the_terminal_step_is_the_functions_value(tmp_path: Path) -> N
         ("def reward_function(params):\n    return 2e5\n", 2, "outside [-1e5, 1e5]"),
         # it used to end the whole run with exit 0, as a success
         ("import sys\n\ndef reward_function(params):\n    sys.exit(0)\n", 4, "raised SystemExit"),
+        # it hung the run forever; its own `except Exception` does not swallow the time limit
+        (
+            "def reward_function(params):\n    while True:\n        try:\n            pass\n"
+            "        except Exception:\n            pass\n",
+            2,  # the loop's line: Python runs a signal handler at the loop's jump back
+            "took longer than 0.2 s (reward.time_limit_s=0.2",
+        ),
     ],
 )
 def test_bad_values_name_the_file_the_line_and_the_params(tmp_path: Path, body: str, line: int, what: str) -> None:
     path = _write(tmp_path, body)
-    core = start_line_core(deepracer_spec("reward=deepracer", f"reward.file={path}"))
+    core = start_line_core(deepracer_spec("reward=deepracer", f"reward.file={path}", "reward.time_limit_s=0.2"))
     with pytest.raises(RewardFunctionError) as err:
         core.step(np.zeros((1, 2)))
     message = str(err.value)

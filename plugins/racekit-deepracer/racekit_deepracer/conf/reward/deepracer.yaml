@@ -6,3 +6,4 @@ sample: null   # or one of the shipped functions: ex1..ex4, follow_centerline, s
 when: always
 simtrace: true              # sim-trace logs in RUN_DIR/deepracer/ (deepracer-utils layout)
 episodes_per_iteration: 20  # training episodes per sim-trace CSV
+time_limit_s: 1.0           # the most one call may take, s (null: no limit); past it the run stops naming the line
