@@ -170,11 +170,15 @@ class EvalSettings(Section):
         select_every_steps: during stages that train on the whole lap, drive one evaluation lap this often and keep
             the model that drove the best one as ``models/best.zip`` (SB3's EvalCallback idea; the thesis likewise
             picked its best stage). The final evaluation then uses it. None: evaluate the last model.
+        select_tracks: on a track set, how many of its tracks each selection drives (one lap each): that many,
+            spread evenly over the set's order, the same ones every time, so that selections compare; the model
+            kept is the one with the best median ratio to ``T_ref`` over them (:class:`racekit.run.runner.BestLap`).
     """
 
     episodes: int = Field(1, ge=1)
     deterministic: bool = True
     select_every_steps: int | None = Field(2000, ge=1)
+    select_tracks: int = Field(4, ge=1, le=64)
 
 
 class CheckpointSettings(Section):

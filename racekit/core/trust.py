@@ -159,9 +159,18 @@ def named_files(overrides: Sequence[str]) -> list[str]:
     for arg in overrides:
         key, sep, value = arg.partition("=")
         path = Path(value.strip("'\"")).expanduser() if sep and value else None
-        if path is not None and not key.startswith(("hydra.", "hydra/")) and path.is_file():
+        if path is not None and not key.startswith(("hydra.", "hydra/")) and _is_file(path):
             found.append(str(path.resolve()))
     return found
+
+
+def _is_file(path: Path) -> bool:
+    """Whether ``path`` is a file; False for a value no file can have (``track=[...]`` of 40 names is longer than a
+    file name may be, which ``Path.is_file`` raises for)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
 
 
 def allow(files: Iterable[str], run: str | Path | None = None, whole: bool = False) -> None:
