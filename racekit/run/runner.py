@@ -35,14 +35,19 @@ from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_pol
 from racekit.run.figures import plot_training, plot_training_stages
 from racekit.run.model_files import load_model, load_replay_buffer
 from racekit.run.rundir import RunDir
+from racekit.run.set_selection import SelectionTrack, drive_selection, selection_score, selection_tracks
 from racekit.run.summary import EvalSummary, SummaryExtras
 from racekit.run.threads import configure_threads
+from racekit.run.track_sets import evaluate_set, training_tracks
 from racekit.tracks import Track
 
 EPISODE_FIELDS = ["stage", "step", "fraction", "reward", "length", "completion", "lap_time", "termination"]
 # logs/selection_laps.csv: env steps, wall seconds since training started (this session's), the lap's completion
 # and lap time (empty: not completed).
 SELECTION_FIELDS = ["step", "wall_s", "completion", "lap_time_s"]
+# On a track set: the mean completion over the selection's tracks, no lap time (they do not add up), the median
+# ratio to T_ref, and how many of its tracks it lapped (racekit.run.set_selection).
+SET_SELECTION_FIELDS = [*SELECTION_FIELDS, "ratio", "tracks_completed"]
 
 
 class EpisodeLog(BaseCallback):
@@ -125,20 +130,34 @@ class WallClock(BaseCallback):
 class BestLap(BaseCallback):
     """Every ``every`` env steps, drives one evaluation lap and keeps the best model as ``best.zip``.
 
+    On a track set it drives one lap on each of the set's selection tracks instead and keeps the model with the
+    best :func:`~racekit.run.set_selection.selection_score` (:mod:`racekit.run.set_selection` says which tracks and
+    why); ``logs/selection_laps.csv`` then also has each selection's median ``ratio`` and how many tracks it lapped.
+
     Args:
         spec: the experiment.
         run: the run directory.
         progress: the run's progress record (its ``best`` is updated and saved).
         every: env steps between selection laps.
         track: ``spec``'s track, already built.
+        started: when training started (time.time()), for the ``wall_s`` column.
+        on_set: the set's selection tracks (:func:`~racekit.run.set_selection.selection_tracks`); None on one track.
     """
 
     def __init__(
-        self, spec: ExperimentSpec, run: RunDir, progress: Progress, every: int, track: Track, started: float
+        self,
+        spec: ExperimentSpec,
+        run: RunDir,
+        progress: Progress,
+        every: int,
+        track: Track,
+        started: float,
+        on_set: list[SelectionTrack] | None = None,
     ) -> None:
         super().__init__()
         self.spec, self.run, self.progress, self.every, self.started = spec, run, progress, every, started
-        self.env = lap_env(spec, track=track)
+        self.on_set = on_set
+        self.env = lap_env(spec, track=track) if on_set is None else None
 
     def _on_training_start(self) -> None:
         self.last = self.num_timesteps
@@ -148,25 +167,44 @@ class BestLap(BaseCallback):
             return True
         self.last = self.num_timesteps
         policy = model_policy(self.model, self.spec.eval.deterministic)
+        if self.on_set is not None:
+            return self._select_on_set(policy)
         record = run_episodes(self.spec, policy, 1, env=self.env)[0]
+        lap = record["lap_time_s"]
+        self._log([f"{record['completion']:.4f}", "" if lap is None else f"{lap:.3f}"], SELECTION_FIELDS)
+        best = self.progress.best
+        if best is None or lap_score(record) > lap_score(best):
+            self._keep({"completion": record["completion"], "lap_time_s": record["lap_time_s"]})
+        return True
+
+    def _select_on_set(self, policy: Any) -> bool:
+        assert self.on_set is not None
+        record = drive_selection(self.on_set, policy)
+        ratio = record["ratio"]
+        self._log(
+            [f"{record['completion']:.4f}", "", "" if ratio is None else f"{ratio:.4f}",
+             f"{record['tracks_completed']}/{len(self.on_set)}"],
+            SET_SELECTION_FIELDS,
+        )  # fmt: skip
+        best = self.progress.best
+        if best is None or selection_score(record) > selection_score(best):
+            self._keep({k: record[k] for k in ("completion", "lap_time_s", "ratio", "pace", "tracks")})
+        return True
+
+    def _log(self, cells: list[str], fields: list[str]) -> None:
+        """One row of ``logs/selection_laps.csv`` (the step and wall time, then ``cells``)."""
         new = not self.run.selection_laps.exists()
         with open(self.run.selection_laps, "a", newline="") as handle:
             writer = csv.writer(handle)
             if new:
-                writer.writerow(SELECTION_FIELDS)
-            lap = record["lap_time_s"]
-            writer.writerow([
-                self.num_timesteps, f"{time.time() - self.started:.1f}", f"{record['completion']:.4f}",
-                "" if lap is None else f"{lap:.3f}",
-            ])  # fmt: skip
-        best = self.progress.best
-        if best is None or lap_score(record) > lap_score(best):
-            atomic_write(self.run.best, self.model.save, suffix=".zip", record_in=self.run.root)
-            self.progress.best = {
-                "completion": record["completion"], "lap_time_s": record["lap_time_s"], "step": self.num_timesteps
-            }  # fmt: skip
-            self.progress.save(self.run.progress)
-        return True
+                writer.writerow(fields)
+            writer.writerow([self.num_timesteps, f"{time.time() - self.started:.1f}", *cells])
+
+    def _keep(self, best: dict[str, Any]) -> None:
+        """Save the model as ``best.zip`` and record ``best`` (with the step) in the progress record."""
+        atomic_write(self.run.best, self.model.save, suffix=".zip", record_in=self.run.root)
+        self.progress.best = {**best, "step": self.num_timesteps}
+        self.progress.save(self.run.progress)
 
 
 def make_model(
@@ -281,6 +319,9 @@ def train(
         """A new model from the config: what stands for a saved model's pickled parts when they are not trusted."""
         return make_model(spec, entry, env, total_steps, demos)
 
+    # A set's selection tracks and their limits, before the clock starts (a circuit's first solve takes minutes).
+    on_set = selection_tracks(spec) if spec.track_set.enabled and spec.eval.select_every_steps else None
+
     # -- train, stage by stage ---------------------------------------------------------------------------------
     stage_begin = 0
     started = time.time()
@@ -319,7 +360,8 @@ def train(
                 Checkpointer(functools.partial(save_checkpoint, stage=i), spec.checkpoint.every_steps),
             ]
             if spec.eval.select_every_steps and stage.fraction >= 1.0:
-                callbacks.append(BestLap(spec, run, progress, spec.eval.select_every_steps, track, started))
+                every = spec.eval.select_every_steps
+                callbacks.append(BestLap(spec, run, progress, every, track, started, on_set))
             clock = WallClock(started, spec.budget.wall_s) if spec.budget.wall_s else None
             if clock is not None:
                 callbacks.append(clock)
@@ -371,7 +413,10 @@ def train(
     if progress.best is not None:
         extras["selection"] = progress.best
     extras["train"] = {"steps": int(model.num_timesteps), "wall_time_s": round(train_seconds, 1), "stages": len(stages)}
-    summary = evaluate_model(spec, model_eval, run.eval, track=track, extras=extras)
+    if spec.track_set.enabled:  # every track of the set alone, each in eval/tracks/<name>/
+        summary = evaluate_set(spec, model_eval, run.eval, training_tracks(spec), extras=extras)
+    else:
+        summary = evaluate_model(spec, model_eval, run.eval, track=track, extras=extras)
     try:
         plot_training(run.episodes, run.episode_reward_figure)
         plot_training_stages(run.episodes, run.figures, [st.fraction for st in stages])

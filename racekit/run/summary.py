@@ -110,6 +110,67 @@ class TrainSummary(TypedDict):
     stages: int
 
 
+class TrackResult(TypedDict):
+    """One ``tracks`` entry of a set's summary: a member's one-track evaluation in short.
+
+    Keys:
+        name: the member as the set names it (a track option, or ``file:PATH``).
+        trained: the run trained on it.
+        completion: mean share of the lap driven over its episodes, 0-1.
+        laps_completed: episodes that finished the lap.
+        lap_time_s: the best lap, s (None: none completed).
+        t_ref_s: the limit from rest on it, s (None: not computed for this car and backend).
+        ratio: best lap over ``t_ref_s`` (None without either).
+        track_length_m: its length, m.
+        summary: its own ``summary.json``, relative to the set's folder.
+    """
+
+    name: str
+    trained: bool
+    completion: float
+    laps_completed: int
+    lap_time_s: float | None
+    t_ref_s: float | None
+    ratio: float | None
+    track_length_m: float
+    summary: str
+
+
+class GroupResult(TypedDict):
+    """The trained or the unseen tracks of a set's evaluation.
+
+    Keys:
+        tracks: how many.
+        completed: how many of them have a completed lap.
+        median_ratio: the median ratio over them (a track without a lap counts as infinitely slow); None where
+            there are none, or more than half were not completed.
+    """
+
+    tracks: int
+    completed: int
+    median_ratio: float | None
+
+
+class SetResult(TypedDict):
+    """``track_set`` of a set's summary.
+
+    Keys:
+        name: the named set (``track_set=NAME``), None for a list (``track=[a,b]``).
+        tracks: how many tracks were evaluated.
+        completed: how many have a completed lap.
+        median_ratio: over every track (as :class:`GroupResult`'s).
+        trained: the tracks the run trained on.
+        unseen: the others.
+    """
+
+    name: str | None
+    tracks: int
+    completed: int
+    median_ratio: float | None
+    trained: GroupResult
+    unseen: GroupResult
+
+
 class SummaryExtras(TypedDict, total=False):
     """What the writer of an evaluation adds to what its laps give, in the file's key order.
 
@@ -140,7 +201,8 @@ class SummaryExtras(TypedDict, total=False):
 class EvalSummary(TypedDict):
     """``summary.json`` (the README's contract): completion, laps, lap times, the limit and ratio, what ran, the
     best lap's :class:`TelemetrySummary` (absent where the episodes have no trajectories), then the
-    :class:`SummaryExtras` its writer added."""
+    :class:`SummaryExtras` its writer added. A track set's evaluation (:mod:`racekit.run.track_sets`) adds
+    ``tracks`` (a :class:`TrackResult` per track) and ``track_set`` (:class:`SetResult`)."""
 
     episodes: int
     completion: float
@@ -165,6 +227,8 @@ class EvalSummary(TypedDict):
     t_replay_flying_ratio: NotRequired[float | None]
     t_replay_ratio: NotRequired[float]
     demonstrations: NotRequired[dict[str, Any]]
+    tracks: NotRequired[list[TrackResult]]
+    track_set: NotRequired[SetResult]
 
 
 def with_extras(summary: EvalSummary, extras: SummaryExtras | None) -> EvalSummary:

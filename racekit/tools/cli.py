@@ -111,10 +111,8 @@ def _train_task(cfg: DictConfig) -> float | None:
         run.write_error(traceback.format_exc(), "internal")
         raise
     print(format_summary(summary))
-    print(
-        f"run directory: {run_dir}\n  summary: {run.summary}\n  figures: "
-        f"{run.eval.path_figure}, {run.episode_reward_figure}"
-    )
+    figures = run.eval.root / "tracks" / "NAME" / "path.png" if "track_set" in summary else run.eval.path_figure
+    print(f"run directory: {run_dir}\n  summary: {run.summary}\n  figures: {figures}, {run.episode_reward_figure}")
     lap = summary["lap_time_s"]
     return float(lap["best"]) if lap else None
 
@@ -314,9 +312,39 @@ def _saved_overrides(run: RunDir) -> list[str]:
 
 
 def _load_run(run: RunDir, extra: list[str]) -> tuple[Any, list[str]]:
-    """The run's spec, composed from its own overrides and then ``extra``; and its own overrides."""
+    """The run's spec, composed from its own overrides and then ``extra``; and its own overrides.
+
+    Where ``extra`` names the track (``track=``, ``track=[a,b]``, ``track_set=``), the run's own track overrides
+    are left out (a run trained on ``track_set.tracks=[a,b]`` would otherwise keep its list whatever group
+    ``track_set=`` picks), and a single ``track=NAME`` drives that track alone (``track_set=none``), also when the
+    run's preset trains on a set.
+    """
     saved = _saved_overrides(run)
+    if any(_names_track(o) for o in extra):
+        kept = [o for o in saved if not _names_track(o)]
+        single = [o for o in extra if o.startswith("track=") and not o.startswith("track=[")]
+        sets = [o for o in extra if o.startswith(("track=[", "track_set=", "track_set."))]
+        extra = [*extra, *(["track_set=none"] if single and not sets else [])]
+        return load_spec([*kept, *extra], named=False), saved
     return load_spec([*saved, *extra], named=False), saved  # main() allowed what `extra` names
+
+
+def as_typed(overrides: list[str]) -> list[str]:
+    """``overrides`` as the user typed them: the pair a ``track=[a,b]`` became on the command line
+    (:func:`racekit.core.config.expand_track_list`) back into ``track=[a,b]`` (an evaluation's folder and record)."""
+    out = []
+    for o in overrides:
+        if o.startswith("track_set.tracks=[") and "track_set.name=null" in overrides:
+            out.append("track=" + o.partition("=")[2])
+        elif o != "track_set.name=null" or not any(x.startswith("track_set.tracks=[") for x in overrides):
+            out.append(o)
+    return out
+
+
+def _names_track(override: str) -> bool:
+    """Whether an override chooses the track or the track set (``track=``, ``track.path=``, ``track_set=...``)."""
+    key = override.partition("=")[0].lstrip("+~")
+    return key in ("track", "track_set") or key.startswith(("track.", "track_set."))
 
 
 EVALUATE_OPTIONS = ("episodes", "model", "zoom", "gif")
@@ -358,7 +386,7 @@ def _evaluation_plan(args: list[str]) -> tuple[list[list[str]], dict[str, str]]:
             raise ConfigError(f"racekit evaluate: '{arg}' is not KEY=VALUE")
         if key in EVALUATE_OPTIONS:
             options[key] = value
-        elif key in SWEEPABLE_GROUPS and "," in value:
+        elif key in SWEEPABLE_GROUPS and "," in value and not value.startswith("["):  # track=[a,b]: one set
             sweeps.append([f"{key}={v}" for v in value.split(",") if v])
         else:
             sweeps.append([arg])
@@ -425,12 +453,15 @@ def evaluate_command(args: list[str]) -> int:
             model = load_model(entry, model_path, None, spec.device, run.root, fresh)
             # One folder per evaluation, named by what was asked (figures options aside), so several evaluations
             # of one run (other cars, other stages) sit side by side for `racekit report`.
-            named = [*overrides, *([f"episodes={episodes}"] if episodes else [])]
+            named = [*as_typed(overrides), *([f"episodes={episodes}"] if episodes else [])]
             if requested:
                 named.insert(0, f"model={model_name}")
             out = run.evaluation("_".join(a.replace("/", "-") for a in named))
+            extras: SummaryExtras = {"model": model_name, "overrides": as_typed(overrides)}
+            if spec.track_set.enabled:  # each track alone, into eval/<name>/tracks/<track>/
+                _evaluate_set(run, spec, model, out, extras, zoom, gif)
+                continue
             track = build_track(spec)  # once per evaluation: the laps, the limit and the figures share it
-            extras: SummaryExtras = {"model": model_name, "overrides": overrides}
             summary = evaluate_model(
                 spec, model, out, zoom=_zoom_metres(zoom, track.length), track=track, extras=extras
             )
@@ -445,6 +476,30 @@ def evaluate_command(args: list[str]) -> int:
         plot_training(run.episodes, run.episode_reward_figure)
         plot_training_stages(run.episodes, run.figures, fractions)
     return 0
+
+
+def _evaluate_set(
+    run: RunDir, spec: Any, model: Any, out: Any, extras: Any, zoom: tuple[float, float] | None, gif: bool
+) -> None:
+    """``racekit evaluate`` on a track set: every track alone (racekit.run.track_sets), each marked trained or
+    unseen against the tracks the run trained on; ``gif=true`` records a lap on each."""
+    from racekit.envs.core import build_track
+    from racekit.run.evaluation import model_policy
+    from racekit.run.gif import record_lap
+    from racekit.run.rundir import EvalDir
+    from racekit.run.track_sets import evaluate_set, folder_name, format_set_summary, training_tracks
+
+    if zoom is not None:
+        raise ConfigError("zoom=: one track's section; on a set of tracks each track's path_zoom.png is its tightest")
+    training, _ = _load_run(run, [])
+    summary = evaluate_set(spec, model, out, training_tracks(training), extras=extras)
+    print(format_set_summary(summary))
+    if gif:
+        for name, alone in spec.per_track():
+            target = EvalDir(out.root / "tracks" / folder_name(name)).gif
+            lap = record_lap(alone, model_policy(model, alone.eval.deterministic), target, track=build_track(alone))
+            print(f"lap GIF: {target} ({lap['frames']} frames)")
+    print(f"summary: {out.summary}  per track: {out.root / 'tracks.csv'}, {out.root / 'tracks'}/NAME/\n")
 
 
 def report_command(args: list[str]) -> int:

@@ -12,6 +12,10 @@ RUN vehicle=A,B,...``). The reference results a run's experiment declares (``ref
 run's ``.hydra/config.yaml``; :mod:`racekit.core.reference_results`) stand beside racekit's, each in columns named
 by its label (``thesis_completion``, ...); a run that declares none gets racekit's numbers only.
 
+An evaluation on a track set (``racekit evaluate RUN track_set=tum_test``, or a run trained on one) adds a section
+per track: each track's completion, best lap, ``T_ref`` and ratio, trained or unseen, and per evaluation the median
+ratio over the trained and over the unseen tracks (``tracks.csv``, ``sets.csv``).
+
 Everything is written to ``DIR/report/``: ``report.md`` (also printed), ``members.csv``, ``stages.csv``,
 ``transfer.csv``, and ``members.png``, ``stages.png``, ``transfer.png``.
 """
@@ -419,11 +423,77 @@ def transfer_rows(members: list[Member]) -> list[dict[str, Any]]:
     return rows
 
 
+TRACK_COLUMNS = [
+    "member", "evaluation", "track", "trained", "completion", "laps", "best_lap_s", "t_ref_s", "ratio",
+]  # fmt: skip
+SET_COLUMNS = [
+    "member", "evaluation", "set", "tracks", "completed", "trained_tracks", "trained_completed",
+    "trained_median_ratio", "unseen_tracks", "unseen_completed", "unseen_median_ratio",
+]  # fmt: skip
+
+
+def _set_evaluations(member: Member) -> list[dict[str, Any]]:
+    """``member``'s evaluations on a track set (``tracks`` in the summary): the training's, then each
+    ``racekit evaluate``'s, each with its ``tag``."""
+    found = [] if member.summary is None else [{**member.summary, "tag": "eval"}]
+    return [e for e in [*found, *member.evaluations] if e.get("tracks")]
+
+
+def track_rows(members: list[Member]) -> list[dict[str, Any]]:
+    """One row per track of every evaluation on a track set (:mod:`racekit.run.track_sets`): its completion, best
+    lap, ``T_ref`` and ratio, and whether the run trained on it."""
+    rows: list[dict[str, Any]] = []
+    for m in members:
+        for e in _set_evaluations(m):
+            for t in e["tracks"]:
+                rows.append(
+                    {
+                        "member": m.name,
+                        "evaluation": e["tag"],
+                        "track": t["name"],
+                        "trained": "yes" if t["trained"] else "no",
+                        "completion": t["completion"],
+                        "laps": f"{t['laps_completed']}/{e.get('episodes', 0) // max(len(e['tracks']), 1)}",
+                        "best_lap_s": t["lap_time_s"],
+                        "t_ref_s": t["t_ref_s"],
+                        "ratio": t["ratio"],
+                    }
+                )
+    return rows
+
+
+def set_rows(members: list[Member]) -> list[dict[str, Any]]:
+    """One row per evaluation on a track set: how many tracks it completed, and the median ratio over the trained
+    and over the unseen tracks (a track without a lap counts as infinitely slow; — where half or more have none)."""
+    rows: list[dict[str, Any]] = []
+    for m in members:
+        for e in _set_evaluations(m):
+            result = e.get("track_set") or {}
+            trained, unseen = result.get("trained") or {}, result.get("unseen") or {}
+            rows.append(
+                {
+                    "member": m.name,
+                    "evaluation": e["tag"],
+                    "set": e.get("track"),
+                    "tracks": result.get("tracks"),
+                    "completed": result.get("completed"),
+                    "trained_tracks": trained.get("tracks"),
+                    "trained_completed": trained.get("completed"),
+                    "trained_median_ratio": trained.get("median_ratio"),
+                    "unseen_tracks": unseen.get("tracks"),
+                    "unseen_completed": unseen.get("completed"),
+                    "unseen_median_ratio": unseen.get("median_ratio"),
+                }
+            )
+    return rows
+
+
 # ------------------------------------------------------------------------------------------------ output
 
 _FORMATS: dict[str, tuple[str, str]] = {
     "completion": (".1%", ""), "best_lap_s": (".2f", ""), "mean_lap_s": (".2f", ""), "t_ref_s": (".2f", ""),
-    "ratio": (".3f", ""), "wall_time_s": (".0f", ""), "fraction": (".0%", ""), "train_mean_reward": (".1f", ""),
+    "ratio": (".3f", ""), "trained_median_ratio": (".3f", ""), "unseen_median_ratio": (".3f", ""),
+    "wall_time_s": (".0f", ""), "fraction": (".0%", ""), "train_mean_reward": (".1f", ""),
     "train_best_reward": (".1f", ""), "lap_vs_best_stage": (".3f", ""),
 }  # fmt: skip
 # A reference's columns, by what follows its label.
@@ -435,7 +505,7 @@ _REFERENCE_HEADERS = {"completion": "completion", "lap_s": "lap (s)", "lap_vs_be
 
 def _reference_key(key: str) -> tuple[str, str] | None:
     """(label, what) of a reference column (``thesis_lap_s`` -> ``("thesis", "lap_s")``), None for racekit's."""
-    if key in {*MEMBER_COLUMNS, *STAGE_COLUMNS, *TRANSFER_COLUMNS}:
+    if key in {*MEMBER_COLUMNS, *STAGE_COLUMNS, *TRANSFER_COLUMNS, *TRACK_COLUMNS, *SET_COLUMNS}:
         return None
     for what in sorted(_REFERENCE_FORMATS, key=len, reverse=True):
         if key.endswith(f"_{what}"):
@@ -486,7 +556,9 @@ HEADERS = {
     "ratio": "ratio", "worst_corner": "worst corner", "wall_time_s": "wall (s)", "train_episodes": "train episodes",
     "train_last_step": "last step",
     "train_mean_reward": "mean reward", "train_best_reward": "best reward", "eval_episodes": "eval episodes",
-    "lap_vs_best_stage": "lap / best stage",
+    "lap_vs_best_stage": "lap / best stage", "trained_tracks": "trained", "trained_completed": "completed",
+    "trained_median_ratio": "trained median ratio", "unseen_tracks": "unseen", "unseen_completed": "completed",
+    "unseen_median_ratio": "unseen median ratio",
 }  # fmt: skip
 
 
@@ -551,6 +623,21 @@ def build_report(root: Path) -> tuple[str, Path]:
             "",
             markdown_table(transfer, transfer_columns, HEADERS),
         ]
+    tracks, sets = track_rows(members), set_rows(members)
+    if tracks:
+        write_csv(tracks, TRACK_COLUMNS, out / "tracks.csv")
+        write_csv(sets, SET_COLUMNS, out / "sets.csv")
+        parts += [
+            "",
+            "## Per track",
+            "",
+            markdown_table(sets, SET_COLUMNS, HEADERS),
+            "",
+            markdown_table(tracks, TRACK_COLUMNS, HEADERS),
+            "",
+            "Each track of a set is evaluated alone (deterministic laps from rest); trained: the run trained on it. "
+            "A median counts a track without a lap as infinitely slow (— where half or more have none).",
+        ]
     for ref in declared:
         source = f"{str(ref['label']).capitalize()} numbers: {ref.get('source', ref['label'])}"
         if ref.get("track"):
@@ -561,7 +648,8 @@ def build_report(root: Path) -> tuple[str, Path]:
         "",
         "Files: members.csv, stages.csv, transfer.csv, members.png"
         + (", stages.png" if (out / "stages.png").exists() else "")
-        + (", transfer.png" if transfer else ""),
+        + (", transfer.png" if transfer else "")
+        + (", tracks.csv, sets.csv" if tracks else ""),
     ]
     text = "\n".join(parts) + "\n"
     (out / "report.md").write_text(text)
