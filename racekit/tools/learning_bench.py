@@ -9,6 +9,9 @@ lap the run would keep (:class:`racekit.run.runner.BestLap`). The benchmark writ
 - ``runs/<preset>/seed<k>/``: every run directory, as ``racekit train`` writes it;
 - ``learning.csv``: every selection lap of every run (preset, seed, step, wall_s, completion, lap_time_s, ratio);
 - ``learning.md``: a table per preset (each seed's final evaluation and best selection lap, then the median);
+  with ``eval_track_set=NAME`` (``tum_test``) each run is also evaluated on that set of tracks once it has trained
+  (``racekit evaluate RUN track_set=NAME``, in ``eval/track_set=NAME/``), and the table gives each run's median
+  ratio over the set's tracks it never trained on and how many of them it completed;
 - ``learning_wall.png`` and ``learning_steps.png``: the median and range over seeds of the best ratio so far
   against wall time and against env steps, with ``T_ref`` (1.0) and the classical baseline's ratio as lines.
 
@@ -55,12 +58,17 @@ class RunResult:
         preset, seed: which run.
         laps: ``(step, wall_s, completion, lap_time_s or None)`` per selection lap.
         final: the final evaluation's summary (``summary.json``).
+        ratios: each selection's median ratio to ``T_ref`` over its tracks, for a run on a track set (its
+            ``lap_time_s`` are None: lap times of different tracks do not add up); None on one track.
+        test: the summary of its evaluation on ``eval_track_set`` (None: not asked for).
     """
 
     preset: str
     seed: int
     laps: list[tuple[int, float, float, float | None]]
     final: dict[str, Any]
+    ratios: list[float | None] | None = None
+    test: dict[str, Any] | None = None
 
     @property
     def t_ref(self) -> float | None:
@@ -107,7 +115,41 @@ def _read(preset: str, seed: int, run_dir: Path) -> RunResult:
                 lap = float(row["lap_time_s"]) if row["lap_time_s"] else None
                 laps.append((int(row["step"]), float(row["wall_s"]), float(row["completion"]), lap))
     final = json.loads(run.eval.summary.read_text())
-    return RunResult(preset, seed, laps, final)
+    ratios = _set_ratios(run) if final.get("track_set") else None
+    return RunResult(preset, seed, laps, final, ratios)
+
+
+def _set_ratios(run: RunDir) -> list[float | None]:
+    """Each selection's median ratio (``logs/selection_laps.csv``'s ``ratio``) of a run on a track set."""
+    if not run.selection_laps.exists():
+        return []
+    with open(run.selection_laps) as handle:
+        return [float(row["ratio"]) if row.get("ratio") else None for row in csv.DictReader(handle)]
+
+
+def evaluate_on(run_dir: Path, track_set: str) -> dict[str, Any]:
+    """The run's evaluation on the track set ``track_set`` (``racekit evaluate RUN track_set=NAME``; kept where it
+    is already there), its summary.
+
+    Raises:
+        ConfigError: the evaluation failed (its log is ``eval_<set>.log`` in the run).
+    """
+    summary = RunDir(run_dir).evaluation(f"track_set={track_set}").summary
+    if not summary.exists():
+        log_path = run_dir / f"eval_{track_set}.log"
+        args = [sys.executable, "-m", "racekit.tools.cli", "evaluate", str(run_dir), f"track_set={track_set}"]
+        with open(log_path, "w") as log:
+            if subprocess.call(args, stdout=log, stderr=log) != 0:
+                raise ConfigError(f"racekit bench learning: evaluating {run_dir} on {track_set} failed; see {log_path}")
+    return dict(json.loads(summary.read_text()))
+
+
+def trains_on_a_set(preset: str, extra: list[str]) -> bool:
+    """Whether ``preset`` (with the bench's ``extra`` overrides) trains on a track set (then the bench's default
+    ``track=oval`` is not added: it would be ignored for the set's first track, and the baseline is skipped)."""
+    from racekit.core.config import load_spec
+
+    return bool(load_spec([*preset_overrides(preset), *extra]).track_set.enabled)
 
 
 def best_so_far(result: RunResult, xs: np.ndarray, by: str) -> np.ndarray:
@@ -115,16 +157,23 @@ def best_so_far(result: RunResult, xs: np.ndarray, by: str) -> np.ndarray:
     before the first completed lap)."""
     out = np.full(xs.shape, np.nan)
     t_ref = result.t_ref
-    if not t_ref:
+    if result.ratios is not None:  # a track set's selections: their median ratio
+        ratios = result.ratios
+    elif t_ref:
+        ratios = [None if lap[3] is None else lap[3] / t_ref for lap in result.laps]
+    else:
         return out
     best = math.inf
-    points = sorted((lap[1] if by == "wall" else lap[0], lap[3]) for lap in result.laps)
+    points = sorted(
+        ((lap[1] if by == "wall" else lap[0], ratio) for lap, ratio in zip(result.laps, ratios, strict=True)),
+        key=lambda p: p[0],
+    )
     j = 0
     for i, x in enumerate(xs):
         while j < len(points) and points[j][0] <= x:
-            lap = points[j][1]
-            if lap is not None:
-                best = min(best, lap / t_ref)
+            ratio = points[j][1]
+            if ratio is not None:
+                best = min(best, ratio)
             j += 1
         out[i] = best if math.isfinite(best) else np.nan
     return out
@@ -172,10 +221,13 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
         writer = csv.writer(handle)
         writer.writerow(["preset", "seed", "step", "wall_s", "completion", "lap_time_s", "ratio"])
         for r in results:
-            for step, wall, completion, lap in r.laps:
-                ratio = f"{lap / r.t_ref:.4f}" if (lap and r.t_ref) else ""
+            for i, (step, wall, completion, lap) in enumerate(r.laps):
+                value = r.ratios[i] if r.ratios is not None else (lap / r.t_ref if (lap and r.t_ref) else None)
+                ratio = "" if value is None else f"{value:.4f}"
                 writer.writerow([r.preset, r.seed, step, wall, completion, "" if lap is None else lap, ratio])
     presets = list(dict.fromkeys(r.preset for r in results))
+    tested = any(r.test for r in results)
+    test_names = sorted({str(r.test.get("track")) for r in results if r.test})
     lines = [
         f"# Learning benchmark: {meta['track'] or 'the preset tracks'}, {meta['wall_s']:g} s of training per run",
         "",
@@ -183,13 +235,20 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
         f"{meta['jobs']} run(s) side by side (each one torch and one numba thread).",
         f"Command: `{meta['command']}`. Ratios: the deterministic lap from rest against `T_ref` (1.00 is the limit).",
         f"Classical baseline (LQR on the T_ref plan): {baseline:.3f}." if baseline else "No baseline ratio.",
+        *(
+            [f"Test: each run's kept model on {', '.join(test_names)}, every track alone; the median ratio over the "
+             "tracks it never trained on (a track without a lap counts as infinitely slow) and how many it completed."]
+            if tested else []
+        ),
         "",
-        "| preset | seed | env steps | final lap, s | T_ref, s | final ratio | best selection ratio |",
-        "|---|---|---|---|---|---|---|",
-    ]
+        "| preset | seed | env steps | final lap, s | T_ref, s | final ratio | best selection ratio |"
+        + (" unseen median ratio | unseen completed |" if tested else ""),
+        "|---|---|---|---|---|---|---|" + ("---|---|" if tested else ""),
+    ]  # fmt: skip
     for preset in presets:
         finals: list[float] = []
         bests: list[float] = []
+        unseen_ratios: list[float] = []
         for r in (r for r in results if r.preset == preset):
             lap, t_ref = (r.final.get("lap_time_s") or {}).get("best"), r.t_ref
             final_ratio: float | None = float(r.final["ratio"]) if r.final.get("ratio") else None
@@ -200,14 +259,24 @@ def write_results(results: list[RunResult], out: Path, baseline: float | None, m
             completion = float(r.final.get("completion") or 0.0)
             final_text = f"{final_ratio:.3f}" if final_ratio else f"off at {completion:.0%}"
             best_text = f"{best:.3f}" if np.isfinite(best) else "none"
-            lap_text = f"{lap:.2f}" if lap else "not completed"
+            lap_text = f"{lap:.2f}" if lap else ("set" if r.final.get("track_set") else "not completed")
             name = f"{preset} (demonstrations)" if r.final.get("demonstrations") else preset
             t_ref_text = f"{t_ref:.2f}" if t_ref else ""
-            lines.append(f"| {name} | {r.seed} | {steps} | {lap_text} | {t_ref_text} | {final_text} | {best_text} |")
-        lines.append(
+            row = f"| {name} | {r.seed} | {steps} | {lap_text} | {t_ref_text} | {final_text} | {best_text} |"
+            if tested:
+                unseen = ((r.test or {}).get("track_set") or {}).get("unseen") or {}
+                value = unseen.get("median_ratio")
+                unseen_ratios.append(float(value) if value else math.inf)
+                done = f"{unseen.get('completed', 0)}/{unseen.get('tracks', 0)}" if unseen else "—"
+                row += f" {_fmt(value) if value else 'none'} | {done} |"
+            lines.append(row)
+        median_row = (
             f"| **{preset}** | median | | | | **{_fmt(float(np.median(finals)))}** | "
             f"**{_fmt(float(np.median(bests)))}** |"
         )
+        if tested:
+            median_row += f" **{_fmt(float(np.median(unseen_ratios)))}** | |"
+        lines.append(median_row)
     text = "\n".join(lines) + "\n"
     (out / "learning.md").write_text(text)
     for by, label in (("wall", "wall time, s"), ("steps", "env steps")):
@@ -261,11 +330,13 @@ def _load() -> str:
 
 def main(args: list[str]) -> int:
     """``racekit bench learning [presets=a,b] [seeds=3] [wall_s=900] [track=NAME] [every=STEPS] [jobs=1] [out=DIR]
-    [OVERRIDES]``: every other ``KEY=VALUE`` is an override of every run; ``jobs`` runs side by side (at most one
-    per core: each takes one core)."""
+    [eval_track_set=NAME] [OVERRIDES]``: every other ``KEY=VALUE`` is an override of every run; ``jobs`` runs side
+    by side (at most one per core: each takes one core); ``eval_track_set`` evaluates each trained run on that
+    track set too (``tum_test``: the circuits no preset trains on). A preset that trains on a track set gets no
+    ``track=`` unless one is given."""
     options: dict[str, str] = {}
     extra: list[str] = []
-    keys = ("presets", "seeds", "wall_s", "track", "every", "out", "jobs")
+    keys = ("presets", "seeds", "wall_s", "track", "every", "out", "jobs", "eval_track_set")
     for arg in args:
         key, sep, value = arg.partition("=")
         if sep and key in keys:
@@ -284,10 +355,13 @@ def main(args: list[str]) -> int:
         raise ConfigError("racekit bench learning: seeds >= 1, wall_s > 0 and every >= 1")
     presets = [p for p in options.get("presets", "default,racing,thesis").split(",") if p]
     track = options.get("track", "oval") or None
+    test_set = options.get("eval_track_set") or None
+    # A preset on a track set drives its set: the default track=oval would stand in for its first track.
+    on_set = {p: "track" not in options and trains_on_a_set(p, extra) for p in presets}
     out = Path(options.get("out", f"outputs/bench_learning/{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
     out.mkdir(parents=True, exist_ok=True)
     meta = {
-        "track": track,
+        "track": track if not all(on_set.values()) else "the preset track sets",
         "wall_s": wall_s,
         "jobs": options.get("jobs", "1"),
         "load_before": _load(),
@@ -302,11 +376,20 @@ def main(args: list[str]) -> int:
     if jobs > 1 and not any(arg.startswith("threads.numba=") for arg in extra):
         extra = [*extra, "threads.numba=1"]
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        dirs = list(pool.map(lambda run: _train(run[0], run[1], out, wall_s, track, every, extra), runs))
+        dirs = list(
+            pool.map(lambda run: _train(run[0], run[1], out, wall_s, None if on_set[run[0]] else track, every, extra),
+                     runs)
+        )  # fmt: skip
     results = [_read(preset, seed, run_dir) for (preset, seed), run_dir in zip(runs, dirs, strict=True)]
-    # The baseline drives the car the presets drove (a preset may name its own, as racing_deepracer does).
+    if test_set:
+        for result, run_dir in zip(results, dirs, strict=True):
+            result.test = evaluate_on(run_dir, test_set)
+    # The baseline drives the car the presets drove (a preset may name its own, as racing_deepracer does); none
+    # where every preset drives a set (the baseline laps one track).
     vehicles = {str(r.final["vehicle"]) for r in results if r.final.get("vehicle")}
-    baseline = baseline_ratio(track, out, vehicles.pop() if len(vehicles) == 1 else None)
+    baseline = None
+    if not all(on_set.values()):
+        baseline = baseline_ratio(track, out, vehicles.pop() if len(vehicles) == 1 else None)
     meta["load_after"] = _load()
     print(write_results(results, out, baseline, meta))
     print(f"racekit bench learning: results in {out}")
