@@ -397,7 +397,8 @@ def evaluate_command(args: list[str]) -> int:
     if any(a == "controller=baseline" for a in args):
         return baseline_command([a for a in args if a != "controller=baseline"])
     show, args = _compose_flags("evaluate", args)
-    if not args or "=" in args[0]:
+    # A run's folder may hold an '=' (the learning bench's runs/racing+reward=progress/seed0): a folder is the run.
+    if not args or ("=" in args[0] and not Path(args[0]).is_dir()):
         raise ConfigError("racekit evaluate: give the run directory first: racekit evaluate RUN_DIR [OVERRIDES]")
     run_dir = Path(args[0])
     run = RunDir(run_dir)

@@ -92,8 +92,8 @@ def _train(
     overrides = [
         *preset_overrides(preset), *([f"track={track}"] if track else []), f"seed={seed}", f"budget.wall_s={wall_s}",
         *([f"eval.select_every_steps={every}"] if every else []), "log.tensorboard=false", "log.progress_bar=false",
-        f"hydra.run.dir={run_dir}", *extra,
-    ]  # fmt: skip
+        f"hydra.run.dir='{run_dir}'", *extra,
+    ]  # fmt: skip  # quoted: a joined preset's folder (racing+track_set=x) has an '=' Hydra's grammar refuses
     if (RunDir(run_dir).eval.summary).exists():
         print(f"racekit bench learning: {run_dir} is done, kept", flush=True)
         return run_dir
