@@ -316,12 +316,14 @@ def _load_run(run: RunDir, extra: list[str]) -> tuple[Any, list[str]]:
 
     Where ``extra`` names the track (``track=``, ``track=[a,b]``, ``track_set=``), the run's own track overrides
     are left out (a run trained on ``track_set.tracks=[a,b]`` would otherwise keep its list whatever group
-    ``track_set=`` picks), and a single ``track=NAME`` drives that track alone (``track_set=none``), also when the
-    run's preset trains on a set.
+    ``track_set=`` picks; its ``track.*`` parameters stay where ``extra`` names its own track option again), and a
+    single ``track=NAME`` drives that track alone (``track_set=none``), also when the run's preset trains on a set.
     """
     saved = _saved_overrides(run)
     if any(_names_track(o) for o in extra):
-        kept = [o for o in saved if not _names_track(o)]
+        # The run's track parameters (track.seed=3 of a generated track) stay for the same track option.
+        same = {o for o in saved if o.startswith("track=")} == {o for o in extra if o.startswith("track=")}
+        kept = [o for o in saved if not _names_track(o) or (same and o.startswith("track."))]
         single = [o for o in extra if o.startswith("track=") and not o.startswith("track=[")]
         sets = [o for o in extra if o.startswith(("track=[", "track_set=", "track_set."))]
         extra = [*extra, *(["track_set=none"] if single and not sets else [])]

@@ -95,6 +95,10 @@ def test_an_evaluation_s_track_replaces_the_run_s_tracks(tmp_path: Path) -> None
     assert named.track_set.name == "tum_test" and named.track_set.tracks[0] == "ims"
     alone, _ = _load_run(run, ["track=generated"])
     assert not alone.track_set.enabled and alone.track.type == "generated"
+    # A track's own parameters stay for the same track, and go for another.
+    run.overrides.write_text("- experiment=thesis_formulation\n- track=generated\n- track.seed=3\n")
+    assert _load_run(run, ["track=generated"])[0].track.params.seed == 3
+    assert _load_run(run, ["track=[oval,generated]"])[0].track_set.members[1].params.seed == 0
     # A preset that trains on a set: track=NAME still drives that track alone.
     run.overrides.write_text("- experiment=racing_multitrack\n")
     preset, _ = _load_run(run, ["track=oval"])
