@@ -24,6 +24,9 @@ REQUIRED_EXTRA = {
     ("track", "file"): [f"track.path={SHIPPED_ROUTE}"],
     ("reward", "deepracer"): ["reward.sample=ex1"],  # plugin racekit-deepracer: the user's file, or a shipped one
     ("action", "deepracer_discrete"): ["algo=ppo"],  # a Discrete space: SAC (the default) cannot take it
+    # Its first circuit's plan starts would solve a 5.5 km circuit's limit at the first reset (minutes): the preset
+    # composes and builds the same from the centre line.
+    ("experiment", "racing_multitrack"): ["curriculum.random_start.from_plan=false"],
 }
 
 # Options whose env drives an external simulator the project's machines lack: here they compose and validate, and
