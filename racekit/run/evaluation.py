@@ -402,12 +402,8 @@ def evaluate_model(
 
 
 def format_summary(summary: Mapping[str, Any]) -> str:
-    """The lines ``racekit train`` and ``racekit evaluate`` end with (a track set's: one row per track)."""
-    if "track_set" in summary:
-        # Imported here: racekit.run.track_sets drives its laps through this module.
-        from racekit.run.track_sets import format_set_summary
-
-        return format_set_summary(summary)
+    """The lines ``racekit train`` and ``racekit evaluate`` end with (a track set's:
+    :func:`racekit.run.track_sets.format_set_summary`)."""
     lap = summary["lap_time_s"]
     lines = [
         f"track {summary['track']} ({summary.get('track_length_m')} m), vehicle {summary['vehicle']}, "

@@ -89,6 +89,7 @@ def _train_task(cfg: DictConfig) -> float | None:
 
     from racekit.run.evaluation import format_summary
     from racekit.run.runner import train
+    from racekit.run.track_sets import format_set_summary
 
     hydra_cfg = HydraConfig.get()
     run_dir = Path(hydra_cfg.runtime.output_dir)
@@ -110,7 +111,7 @@ def _train_task(cfg: DictConfig) -> float | None:
     except Exception:
         run.write_error(traceback.format_exc(), "internal")
         raise
-    print(format_summary(summary))
+    print(format_set_summary(summary) if "track_set" in summary else format_summary(summary))
     figures = run.eval.root / "tracks" / "NAME" / "path.png" if "track_set" in summary else run.eval.path_figure
     print(f"run directory: {run_dir}\n  summary: {run.summary}\n  figures: {figures}, {run.episode_reward_figure}")
     lap = summary["lap_time_s"]
