@@ -407,7 +407,8 @@ def evaluate_model(
 
 
 def format_summary(summary: Mapping[str, Any]) -> str:
-    """The lines ``racekit train`` and ``racekit evaluate`` end with."""
+    """The lines ``racekit train`` and ``racekit evaluate`` end with (a track set's:
+    :func:`racekit.run.track_sets.format_set_summary`)."""
     lap = summary["lap_time_s"]
     lines = [
         f"track {summary['track']} ({summary.get('track_length_m')} m), vehicle {summary['vehicle']}, "
