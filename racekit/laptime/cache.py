@@ -1,16 +1,21 @@
 """The limit cache: one JSON file per track geometry, vehicle, grid step and solver version.
 
 Location: ``$RACEKIT_CACHE/limits/`` if set, else ``$XDG_CACHE_HOME/racekit/limits/`` (``~/.cache/racekit/limits/``).
-Files are written atomically, so a killed solve never leaves a half-written entry. Other lap-time results use the
+Files are written atomically, so a killed solve never leaves a half-written entry, and a solve holds its entry's
+lock (:func:`locked`), so two processes that need the same limit at once (two runs of a sweep side by side, two test
+workers) solve it once: the second waits and reads the first's entry. Other lap-time results use the
 same store in a sibling folder (``folder``): the envelopes identified in a backend's runs
 (:mod:`racekit.laptime.identify`) in ``envelope/``.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -111,6 +116,27 @@ def store_json(key: str, data: dict[str, Any], folder: str, indent: int | None =
     path = _path(key, folder)
     atomic_write_text(path, json.dumps(data, indent=indent))
     return path
+
+
+@contextmanager
+def locked(key: str, folder: str = LIMITS) -> Iterator[None]:
+    """Hold the entry's lock (an exclusive ``flock`` on ``<entry>.lock`` beside it) for the block: wrap the look-up,
+    the solve and the store in it, so that a second process asking for the same entry waits for the first's solve
+    and then finds it cached, instead of solving it again beside it (seconds to hours of IPOPT, on cores they
+    share). The lock goes with the process: a killed solve leaves no stale lock behind.
+
+    Args:
+        key: the entry's name.
+        folder: the sub-folder of the cache root.
+    """
+    path = _path(key, folder).with_suffix(".lock")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def load(key: str) -> LimitEntry | None:

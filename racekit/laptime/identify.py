@@ -217,9 +217,19 @@ def identify_envelope(
         brake), each ``(K,)``.
     """
     key = cache_key(vehicle, backend, params, speeds if speeds is not None else np.zeros(0))
-    data = limit_cache.load_json(key, CACHE_FOLDER) if cache else None
-    if data is not None:
-        return {k: np.asarray(data[k]) for k in KEYS}
+    if not cache:
+        return _identify(vehicle, backend, params, speeds, key, False)
+    with limit_cache.locked(key, CACHE_FOLDER):  # a second process identifying the same car waits and reads it
+        data = limit_cache.load_json(key, CACHE_FOLDER)
+        if data is not None:
+            return {k: np.asarray(data[k]) for k in KEYS}
+        return _identify(vehicle, backend, params, speeds, key, True)
+
+
+def _identify(
+    vehicle: VehicleParams, backend: str, params: Params | None, speeds: np.ndarray | None, key: str, cache: bool
+) -> dict[str, np.ndarray]:
+    """:func:`identify_envelope`'s drives, for a cache miss (stored under ``key`` with ``cache``)."""
     t, v = straight_run(vehicle, backend, params)
     top = float(v.max())
     if speeds is None:

@@ -112,11 +112,32 @@ def solve_limit(
     ds = float(ds if ds is not None else default_ds(track, vehicle.wheelbase_m))
     margin_m = float(margin_m if margin_m is not None else default_margin(track))
     key = cache.cache_key(track, vehicle, ds, margin_m)
-    estimated = envelope is not None
     if envelope is not None:
         check_mesh = False
         digest = cache.array_hash(envelope.speeds_mps, envelope.ay_max, envelope.ax_max, envelope.ax_min)
         key = f"{key}_est{digest}"
+    if not use_cache:
+        return _solve_limit(track, vehicle, key, ds, margin_m, check_mesh, max_iter, False, verbose, envelope)
+    # Look up, solve and store under the entry's lock: a process that needs the same limit meanwhile waits, then
+    # reads this one's entry rather than solving it again beside it.
+    with cache.locked(key):
+        return _solve_limit(track, vehicle, key, ds, margin_m, check_mesh, max_iter, True, verbose, envelope)
+
+
+def _solve_limit(
+    track: Track,
+    vehicle: VehicleParams,
+    key: str,
+    ds: float,
+    margin_m: float,
+    check_mesh: bool,
+    max_iter: int,
+    use_cache: bool,
+    verbose: bool,
+    envelope: Envelope | None,
+) -> LimitEntry:
+    """:func:`solve_limit` once its cache entry is named (``key``) and, with ``use_cache``, locked."""
+    estimated = envelope is not None
     replay: dict[str, Any] = {}
     if use_cache:
         hit = cache.load(key)
