@@ -16,9 +16,13 @@ REPO = Path(__file__).resolve().parents[1]
 # or a busy machine don't oversubscribe the cores.
 # They train the thesis's formulation (one car, SAC): the machinery under test is the same for every preset, and
 # the default preset (PPO on 128 cars) has its own run in tests/tools/test_default_experiment.py.
+# Their SAC is small (64x64, batches of 64): what they test is a run's machinery (stages, checkpoints, resume,
+# selection, evaluation), not the network's size, and the preset's 256x256 updates on batches of 256 were most of
+# a run's seconds (1.2 of 1.7 CPU s per 100 steps).
+SMALL_SAC = ["algo.batch_size=64", "algo.policy_kwargs.net_arch=[64,64]"]
 TINY = [
     "experiment=thesis_formulation", "budget.steps=300", "algo.learning_starts=50", "log.progress_bar=false",
-    "eval.episodes=1",
+    "eval.episodes=1", *SMALL_SAC,
 ]  # fmt: skip
 
 

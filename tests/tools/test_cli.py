@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from racekit.tools.cli import main
-from tests.conftest import SHARED_RUN, copy_of_tiny_run, run_racekit
+from tests.conftest import SHARED_RUN, SMALL_SAC, copy_of_tiny_run, run_racekit
 
 
 def _summary(run: Path) -> dict:
@@ -64,22 +64,26 @@ def test_tiny_training_run_writes_the_contracted_run_directory(
     assert summary["t_ref_s"] > 0 and "physical limit t_ref" in result.stdout
 
 
-def test_same_seed_same_run(tmp_path: Path) -> None:
-    """seed=N makes a run reproducible: identical episode logs and evaluation."""
+def test_same_seed_same_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """seed=N makes a run reproducible: identical episode logs and evaluation. Both runs in this process, through
+    the console script's entry point: the second starts from what the first left in the process's random states
+    (and those of the tests before them), which the seed must override."""
     logs = []
     for name in ("a", "b"):
         run = tmp_path / name
-        result = run_racekit(
-            "train",
-            "experiment=thesis_formulation",  # SAC: its replay buffer's sampling must be seeded too
-            "budget.steps=200",
-            "algo.learning_starts=50",
-            "seed=7",
-            "log.progress_bar=false",
-            f"hydra.run.dir={run}",
-            cwd=tmp_path,
+        code = main(
+            [
+                "train",
+                "experiment=thesis_formulation",  # SAC: its replay buffer's sampling must be seeded too
+                "budget.steps=200",
+                "algo.learning_starts=50",
+                *SMALL_SAC,
+                "seed=7",
+                "log.progress_bar=false",
+                f"hydra.run.dir={run}",
+            ]
         )
-        assert result.returncode == 0, result.stderr[-2000:]
+        assert code == 0, capsys.readouterr().err[-2000:]
         logs.append((run / "logs" / "episodes.csv").read_text())
         logs.append((run / "eval" / "trajectories.csv").read_text())
     assert logs[0] == logs[2] and logs[1] == logs[3]
@@ -94,6 +98,7 @@ def test_multirun_with_the_joblib_launcher(tmp_path: Path) -> None:
         "seed=1,2",
         "budget.steps=150",
         "algo.learning_starts=50",
+        *SMALL_SAC,
         "log.progress_bar=false",
         "hydra/launcher=joblib",
         "hydra.launcher.n_jobs=2",
@@ -112,16 +117,17 @@ def test_multirun_with_the_joblib_launcher(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_resume_after_kill_9(tmp_path: Path) -> None:
+def test_resume_after_kill_9(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     run = tmp_path / "run"
     exe = Path(sys.executable).with_name("racekit")
     args = [
         str(exe),
         "train",
         "experiment=thesis_formulation",
-        "budget.steps=1200",
+        "budget.steps=600",
         "algo.learning_starts=50",
-        "checkpoint.every_steps=200",
+        *SMALL_SAC,
+        "checkpoint.every_steps=100",
         "log.progress_bar=false",
         f"hydra.run.dir={run}",
     ]
@@ -138,7 +144,7 @@ def test_resume_after_kill_9(tmp_path: Path) -> None:
     while time.time() < deadline and proc.poll() is None:
         if progress_file.exists():
             progress = json.loads(progress_file.read_text())
-            if progress["total_steps"] >= 400:
+            if progress["total_steps"] >= 200:
                 killed_at = progress["total_steps"]
                 proc.send_signal(signal.SIGKILL)
                 break
@@ -147,18 +153,20 @@ def test_resume_after_kill_9(tmp_path: Path) -> None:
     assert killed_at is not None, "the run finished or stalled before a checkpoint could be killed"
     assert not (run / "eval" / "summary.json").exists()
 
-    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert "resuming" in result.stdout
+    # The resume in this process, through the console script's entry point (the killed run was a process).
+    code = main(["train", f"resume={run}"])
+    out, err = capsys.readouterr()
+    assert code == 0, err[-3000:]
+    assert "resuming" in out
     progress = json.loads(progress_file.read_text())
-    assert progress["finished"] and progress["resumed"] == 1 and progress["total_steps"] == 1200
+    assert progress["finished"] and progress["resumed"] == 1 and progress["total_steps"] == 600
     # Continued from the checkpoint, not from zero: the resumed stage's SB3 log starts past the killed step.
     resumed_logs = sorted((run / "logs").glob("stage_*_resumed1"))
     assert resumed_logs
     with open(resumed_logs[0] / "progress.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert rows and int(float(rows[0]["time/total_timesteps"])) > killed_at
-    assert _summary(run)["train"]["steps"] == 1200
+    assert _summary(run)["train"]["steps"] == 600
     assert not list((run / "models").glob("ckpt_*")), "in-progress checkpoints are cleaned up after the stage"
 
 
@@ -168,8 +176,7 @@ def test_resume_of_a_finished_run_only_re_evaluates(
 ) -> None:
     run = copy_of_tiny_run(tiny_run, tmp_path)
     before = (run / "models" / "stage_1.zip").stat().st_mtime_ns
-    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr[-2000:]
+    assert main(["train", f"resume={run}"]) == 0  # in this process, through the console script's entry point
     assert (run / "models" / "stage_1.zip").stat().st_mtime_ns == before
 
 
@@ -181,12 +188,12 @@ def test_evaluate_on_another_vehicle(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     run = copy_of_tiny_run(tiny_run, tmp_path)
-    result = run_racekit("evaluate", str(run), "vehicle=bastion", "episodes=2", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr[-2000:]
+    # In this process, through the console script's entry point, as the bad arguments below.
+    assert main(["evaluate", str(run), "vehicle=bastion", "episodes=2"]) == 0, capsys.readouterr().err[-2000:]
     out = run / "eval" / "vehicle=bastion_episodes=2"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["vehicle"] == "bastion" and summary["episodes"] == 2
-    # Bad arguments, in this process through the console script's entry point (a process start each added seconds):
+    # Bad arguments (a process start each added seconds):
     # a stage the run does not have, a model named by a path out of the run, a gif= that is not a boolean: exit 2
     # before any lap, no traceback.
     monkeypatch.chdir(tmp_path)
@@ -254,14 +261,12 @@ def test_bad_config_exits_2_naming_the_key(
     assert "Traceback" not in err
 
 
-def test_the_installed_command_exits_2_on_a_bad_key_and_a_bad_track_file(tmp_path: Path) -> None:
+def test_the_installed_command_exits_2_on_a_bad_key(tmp_path: Path) -> None:
+    # One process start: the console script's exit status is main()'s, whose answer to each kind of bad input
+    # (a bad track file among them: "not,a,track" below) is checked in this process.
     result = run_racekit("train", "+algo.foo=1", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
     assert result.returncode == 2, (result.stdout[-1000:], result.stderr[-2000:])
     assert "algo.foo: unknown key" in result.stderr and "Traceback" not in result.stderr
-    bad = tmp_path / "bad.csv"
-    bad.write_text("not,a,track\n")
-    result = run_racekit("train", "track=file", f"track.path={bad}", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
-    assert result.returncode == 2 and "bad.csv" in result.stderr and "Traceback" not in result.stderr
 
 
 @pytest.mark.parametrize(
@@ -320,11 +325,11 @@ def test_batched_training_with_ppo_and_four_cars(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
+def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     run = tmp_path / "run"
     exe = Path(sys.executable).with_name("racekit")
-    args = [str(exe), "train", "experiment=thesis_formulation", "budget.steps=800", "algo.learning_starts=50",
-            "checkpoint.every_steps=200", "log.progress_bar=false", f"hydra.run.dir={run}"]  # fmt: skip
+    args = [str(exe), "train", "experiment=thesis_formulation", "budget.steps=400", "algo.learning_starts=50",
+            *SMALL_SAC, "checkpoint.every_steps=100", "log.progress_bar=false", f"hydra.run.dir={run}"]  # fmt: skip
     # A job started in the background by a non-interactive shell (as CI may start the suite) inherits SIGINT
     # ignored; give the child the default disposition, as a terminal would.
     proc = subprocess.Popen(args, cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
@@ -333,7 +338,7 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
     progress_file = run / "models" / "progress.json"
     deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None:
-        if progress_file.exists() and json.loads(progress_file.read_text())["total_steps"] >= 200:
+        if progress_file.exists() and json.loads(progress_file.read_text())["total_steps"] >= 100:
             proc.send_signal(signal.SIGINT)
             break
         time.sleep(0.2)
@@ -343,9 +348,9 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_finishes(tmp_path: Path) -> None:
     interrupted = json.loads(progress_file.read_text())
     assert interrupted["checkpoint"] and (run / "models" / interrupted["checkpoint"]).exists()
     assert not interrupted["finished"]
-    result = run_racekit("train", f"resume={run}", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr[-2000:]
-    assert json.loads(progress_file.read_text())["total_steps"] == 800
+    # The resume in this process, through the console script's entry point (the interrupted run was a process).
+    assert main(["train", f"resume={run}"]) == 0, capsys.readouterr().err[-2000:]
+    assert json.loads(progress_file.read_text())["total_steps"] == 400
 
 
 @SHARED_RUN
@@ -362,6 +367,6 @@ def test_lap_selection_keeps_the_best_model_and_evaluation_uses_it(
     assert summary["model"] == "best" and summary["selection"] == best
     # The selection lap and the final evaluation are the same deterministic lap of the same model.
     assert summary["completion"] == pytest.approx(best["completion"])
-    again = run_racekit("evaluate", str(run), "episodes=1", cwd=tmp_path)
-    assert again.returncode == 0, again.stderr[-2000:]
+    # Evaluating the run again (in this process, through the console script's entry point) uses it too.
+    assert main(["evaluate", str(run), "episodes=1"]) == 0
     assert json.loads((run / "eval" / "episodes=1" / "summary.json").read_text())["model"] == "best"

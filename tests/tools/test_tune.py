@@ -18,10 +18,11 @@ import pytest
 from racekit.core.errors import ConfigError
 from racekit.tools.cli import main
 from racekit.tools.tune import NO_LAP_S, objective_value, parse_args
-from tests.conftest import run_racekit
+from tests.conftest import SMALL_SAC, run_racekit
 
 SPACE = ["tune.space.reward.steer.beta=uniform(0.1,0.5)", "tune.space.algo.learning_rate=loguniform(1e-4,1e-3)"]
 QUICK = ["experiment=thesis_formulation", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false"]
+QUICK += SMALL_SAC
 
 
 def _study(tune_dir: Path) -> optuna.Study:
@@ -52,16 +53,17 @@ def test_bad_tune_arguments_name_the_key() -> None:
 
 
 def test_study_continues_when_the_command_runs_again(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Every command in this process, through the entry point the console script calls (one worker: the trials run
+    # in the command's process; a process start each added seconds and no check).
     tune_dir = tmp_path / "tune"
     args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.startup_trials=1", *QUICK]
-    first = run_racekit(*args, "tune.n_trials=1", cwd=tmp_path)
-    assert first.returncode == 0, first.stderr[-3000:]
+    assert main([*args, "tune.n_trials=1"]) == 0, capsys.readouterr().err[-3000:]
     before = _study(tune_dir).trials
     assert [t.state for t in before] == [optuna.trial.TrialState.COMPLETE]
 
-    second = run_racekit(*args, "tune.n_trials=3", cwd=tmp_path)
-    assert second.returncode == 0, second.stderr[-3000:]
-    assert "1 trial(s) done, 2 to run" in second.stdout
+    capsys.readouterr()
+    assert main([*args, "tune.n_trials=3"]) == 0, capsys.readouterr().err[-3000:]
+    assert "1 trial(s) done, 2 to run" in capsys.readouterr().out
     trials = _study(tune_dir).trials
     assert len(trials) == 3
     assert trials[0].params == before[0].params and trials[0].value == before[0].value  # kept, not rerun
@@ -95,7 +97,7 @@ def test_study_continues_when_the_command_runs_again(tmp_path: Path, capsys: pyt
             assert not (run / "eval" / "summary.json").exists() and not (run / "models" / "stage_1.zip").exists()
     assert (tune_dir / "trials.csv").read_text().count("\n") == 4 and (tune_dir / "best.json").exists()
 
-    # The rest runs no trial: in this process, through the entry point the console script calls.
+    # The rest runs no trial.
     capsys.readouterr()
     assert main([*args, "tune.n_trials=3"]) == 0 and "3 trial(s) done, 0 to run" in capsys.readouterr().out
     assert len(_study(tune_dir).trials) == 3
@@ -105,11 +107,11 @@ def test_study_continues_when_the_command_runs_again(tmp_path: Path, capsys: pyt
 
 
 @pytest.mark.slow
-def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
+def test_study_survives_kill_9_in_a_trial(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     tune_dir = tmp_path / "tune"
-    args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.n_trials=1", "tune.pruner=none", "budget.steps=400",
-            "experiment=thesis_formulation", "algo.learning_starts=50", "log.progress_bar=false",
-            "checkpoint.every_steps=100"]  # fmt: skip
+    args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.n_trials=1", "tune.pruner=none", "budget.steps=200",
+            "experiment=thesis_formulation", "algo.learning_starts=50", *SMALL_SAC, "log.progress_bar=false",
+            "checkpoint.every_steps=50"]  # fmt: skip
     exe = Path(sys.executable).with_name("racekit")
     proc = subprocess.Popen([str(exe), *args], cwd=tmp_path, env={**os.environ, "OMP_NUM_THREADS": "1"},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
@@ -123,9 +125,12 @@ def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
     killed = _study(tune_dir).trials
     assert [t.state for t in killed] == [optuna.trial.TrialState.RUNNING]
 
-    result = run_racekit(*args, cwd=tmp_path, timeout=900)  # the same command again
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert "marked failed, queued again" in result.stdout
+    # The same command again, in this process through the console script's entry point (the killed one was a
+    # process of its own).
+    code = main(args)
+    out, err = capsys.readouterr()
+    assert code == 0, err[-3000:]
+    assert "marked failed, queued again" in out
     trials = _study(tune_dir).trials
     assert [t.state.name for t in trials] == ["FAIL", "COMPLETE"]
     assert trials[1].params == killed[0].params  # the interrupted trial's parameters were tried again
@@ -133,7 +138,7 @@ def test_study_survives_kill_9_in_a_trial(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_workers_share_one_study_and_a_rerun_continues_it(tmp_path: Path) -> None:
+def test_workers_share_one_study_and_a_rerun_continues_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     tune_dir = tmp_path / "tune"
     args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.pruner=none", "tune.workers=2", *QUICK]
     first = run_racekit(*args, "tune.n_trials=2", cwd=tmp_path, timeout=1200)
@@ -148,9 +153,12 @@ def test_workers_share_one_study_and_a_rerun_continues_it(tmp_path: Path) -> Non
     assert a.datetime_start < b.datetime_complete and b.datetime_start < a.datetime_complete  # side by side
     assert a.params != b.params  # each process samples from its own seed
 
-    second = run_racekit(*args, "tune.n_trials=3", cwd=tmp_path, timeout=1200)  # the same study, one more trial
-    assert second.returncode == 0, second.stderr[-3000:]
-    assert "2 trial(s) done, 1 to run" in second.stdout
+    # The same study, one more trial: one trial to run takes one worker, this process (through the console
+    # script's entry point).
+    code = main([*args, "tune.n_trials=3"])
+    out, err = capsys.readouterr()
+    assert code == 0, err[-3000:]
+    assert "2 trial(s) done, 1 to run" in out and "at a time" not in out
     again = _study(tune_dir).trials
     assert [t.state for t in again] == [optuna.trial.TrialState.COMPLETE] * 3
     assert [(t.params, t.value) for t in again[:2]] == [(t.params, t.value) for t in trials]  # kept, not rerun
