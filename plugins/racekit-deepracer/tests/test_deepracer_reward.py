@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,7 @@ from stable_baselines3 import PPO
 
 from racekit.components.context import snapshot
 from racekit.core.errors import ConfigError
+from racekit.tools.cli import main
 
 
 def _write(tmp_path: Path, body: str) -> Path:
@@ -104,25 +103,28 @@ def test_loading_errors_name_the_file(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_a_raising_function_stops_training_with_exit_2_and_keeps_the_checkpoint(tmp_path: Path) -> None:
+def test_a_raising_function_stops_training_with_exit_2_and_keeps_the_checkpoint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """A real tiny PPO training; the function raises on its 400th call. The run exits 2 naming the file and line,
-    and the checkpoint written before (every 128 steps) is intact and loads."""
+    and the checkpoint written before (every 128 steps) is intact and loads. In this process, through the console
+    script's entry point (a process start added seconds and no check)."""
     path = _write(
         tmp_path,
         "calls = 0\n\ndef reward_function(params):\n    global calls\n    calls += 1\n"
         "    if calls >= 400:\n        raise ValueError('boom')\n    return 1.0\n",
     )
     run = tmp_path / "run"
-    exe = Path(sys.executable).with_name("racekit")
     args = [
-        str(exe), "train", *DEEPRACER, "track=reinvent2018", "reward=deepracer", f"reward.file={path}",
+        "train", *DEEPRACER, "track=reinvent2018", "reward=deepracer", f"reward.file={path}",
         "algo.n_steps=64", "algo.batch_size=64", "budget.steps=2000", "checkpoint.every_steps=128",
         "eval.select_every_steps=null", "log.progress_bar=false", f"hydra.run.dir={run}",
     ]  # fmt: skip
-    result = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
-    assert result.returncode == 2, result.stderr[-3000:]
-    assert f"{path}, line 7: reward_function raised ValueError: boom" in result.stderr
-    assert "Traceback" not in result.stderr
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2, err[-3000:]
+    assert f"{path}, line 7: reward_function raised ValueError: boom" in err
+    assert "Traceback" not in err
     progress = json.loads((run / "models" / "progress.json").read_text())
     assert progress["checkpoint"] and 128 <= progress["total_steps"] < 400
     model = PPO.load(run / "models" / progress["checkpoint"])

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from drhelpers import DEEPRACER
+from racekit_deepracer.cli import main as deepracer_main
 from racekit_deepracer.importer import overrides_from_files
 from racekit_deepracer.report import ARTICLE_BEST_LAP_S
 from racekit_deepracer.simtrace import FIELDS
@@ -22,8 +23,8 @@ from racekit.core.errors import ConfigError
 EXE = Path(sys.executable).with_name("racekit")
 
 
-def _run(*args: str, cwd: Path, exe: Path = EXE) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([str(exe), *args], cwd=cwd, capture_output=True, text=True, timeout=600, check=False)
+def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(EXE), *args], cwd=cwd, capture_output=True, text=True, timeout=600, check=False)
 
 
 @pytest.mark.parametrize(
@@ -89,7 +90,7 @@ def test_import_maps_metadata_and_hyperparameters_and_says_what_differs(tmp_path
 
 
 @pytest.mark.slow
-def test_sweep_over_the_four_experiments_and_its_report(tmp_path: Path) -> None:
+def test_sweep_over_the_four_experiments_and_its_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A tiny-budget sweep (128 steps each; a multirun composes its shared overrides before the experiment's groups,
     so only keys every member has can be set); the report sets the article's laps beside racekit's, and the members'
     training sim-traces parse as deepracer-utils parses them."""
@@ -100,8 +101,8 @@ def test_sweep_over_the_four_experiments_and_its_report(tmp_path: Path) -> None:
         f"hydra.sweep.dir={sweep}", cwd=tmp_path,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr[-3000:]
-    report = _run("report", str(sweep), cwd=tmp_path, exe=EXE.with_name("racekit-deepracer"))
-    assert report.returncode == 0, report.stderr[-3000:]
+    # The report in this process, through its console script's entry point (a process start added seconds).
+    assert deepracer_main(["report", str(sweep)]) == 0, capsys.readouterr().err[-3000:]
     rows = json.loads((sweep / "deepracer_report.json").read_text())
     assert [r["experiment"] for r in rows] == [f"deepracer_ex{k}" for k in (1, 2, 3, 4)]
     assert (
@@ -139,7 +140,9 @@ def test_sweep_over_the_four_experiments_and_its_report(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_racekit_deepracer_train_imports_the_files_and_records_the_differences(tmp_path: Path) -> None:
+def test_racekit_deepracer_train_imports_the_files_and_records_the_differences(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     meta, hyper = tmp_path / "model_metadata.json", tmp_path / "hyperparameters.json"
     meta.write_text(json.dumps({"action_space_type": "continuous", "training_algorithm": "clipped_ppo",
                                 "action_space": {"steering_angle": {"low": -20, "high": 20},
@@ -147,13 +150,14 @@ def test_racekit_deepracer_train_imports_the_files_and_records_the_differences(t
     hyper.write_text(json.dumps({"loss_type": "huber", "num_episodes_between_training": 1, "batch_size": 512}))
     # reinvent2018: ceil(17.709 m / 1.5 m/s x 15 Hz) = 178 steps a lap = n_steps; batch 512 shrinks to 128.
     run = tmp_path / "run"
-    result = _run(
+    # In this process, through the console script's entry point (a process start added seconds and no check).
+    code = deepracer_main([
         "train", "--model-metadata", str(meta), "--hyperparameters", str(hyper), "reward=deepracer_centerline",
         "budget.steps=150", "eval.select_every_steps=null", "log.progress_bar=false", f"hydra.run.dir={run}",
-        cwd=tmp_path, exe=EXE.with_name("racekit-deepracer"),
-    )  # fmt: skip
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert "no exact SB3 equivalent" in result.stdout and "huber" in result.stdout
+    ])  # fmt: skip
+    out, err = capsys.readouterr()
+    assert code == 0, err[-3000:]
+    assert "no exact SB3 equivalent" in out and "huber" in out
     record = json.loads((run / "deepracer_import.json").read_text())
     assert any("shrunk to 128" in note for note in record["no_exact_equivalent"])  # 1 lap: 178 steps
     config = (run / ".hydra" / "config.yaml").read_text()
