@@ -15,7 +15,8 @@ from racekit.run.budget import learn_exactly
 from racekit.run.runner import make_model, train
 
 # Rollouts of 128 steps (PPO) or updates every 64 steps (SAC, TD3) against a budget of 300 = 2 x 128 + 44 =
-# 4 x 64 + 44 steps: SB3's learn() alone trains 384 (PPO) or 320 steps.
+# 4 x 64 + 44 steps: SB3's learn() alone trains 384 (PPO) or 320 steps. SAC and TD3 on PPO's 64x64 networks: what is
+# counted is steps, and their presets' 256x256 and 400x300 updates (one per step) were most of the seconds.
 ALGOS_UNDER_TEST = {
     "ppo": ["algo=ppo", "algo.n_steps=128", "algo.batch_size=64", "algo.n_epochs=1"],
     "sac": [
@@ -25,6 +26,7 @@ ALGOS_UNDER_TEST = {
         "algo.learning_starts=50",
         "algo.batch_size=32",
         "algo.buffer_size=2000",
+        "algo.policy_kwargs.net_arch=[64,64]",
     ],
     "td3": [
         "algo=td3",
@@ -33,6 +35,7 @@ ALGOS_UNDER_TEST = {
         "algo.learning_starts=50",
         "algo.batch_size=32",
         "algo.buffer_size=2000",
+        "algo.policy_kwargs.net_arch=[64,64]",
     ],
 }
 
