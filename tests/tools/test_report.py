@@ -75,17 +75,11 @@ def test_evaluate_tables_figures_and_report_of_one_run(
     tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     run = copy_of_tiny_run(tiny_run, tmp_path)  # 300 steps, two stages
-    result = run_racekit(
-        "evaluate",
-        str(run),
-        "model=stages",
-        "vehicle=etk800,bastion",
-        "episodes=2",
-        "zoom=0.1:0.3",
-        "gif=true",
-        cwd=tmp_path,
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
+    # Every command in this process, through the console script's entry point (a process start each added seconds).
+    code = cli_main(["evaluate", str(run), "model=stages", "vehicle=etk800,bastion", "episodes=2", "zoom=0.1:0.3",
+                     "gif=true"])  # fmt: skip
+    stdout, stderr = capsys.readouterr()
+    assert code == 0, stderr[-3000:]
     folders = sorted(p.name for p in (run / "eval").iterdir() if p.is_dir())
     assert folders == [f"model=stage_{i}_vehicle={v}_episodes=2" for i in (0, 1) for v in ("bastion", "etk800")]
     for name in folders:
@@ -102,16 +96,15 @@ def test_evaluate_tables_figures_and_report_of_one_run(
         assert (out / "path.png").stat().st_size > 5_000 and (out / "path_zoom.png").stat().st_size > 5_000
         with Image.open(out / "lap.gif") as gif:  # the first episode, one frame per step and the start
             assert gif.n_frames == summary["per_episode"][0]["steps"] + 1
-    assert "ended by" in result.stdout and "—" in result.stdout
-    # Bad input in this process, through the console script's entry point (a process start added seconds).
+    assert "ended by" in stdout and "—" in stdout
     assert cli_main(["evaluate", str(run), "zoom=1000:2000"]) == 2  # the oval is 777 m long
     assert "zoom=1000:2000: the track is only 777 m long" in capsys.readouterr().err
     # Figures of training per stage (the thesis's 5.1-5.7).
     assert (run / "figures" / "episode_reward_stage_0.png").exists()
     assert (run / "figures" / "episode_reward_stage_1.png").exists()
 
-    report = run_racekit("report", str(run), cwd=tmp_path)
-    assert report.returncode == 0, report.stderr[-3000:]
+    assert cli_main(["report", str(run)]) == 0
+    stdout, stderr = capsys.readouterr()
     members = _csv(run / "report" / "members.csv")
     main = json.loads((run / "eval" / "summary.json").read_text())
     assert len(members) == 1 and members[0]["status"] == "ok"
@@ -129,12 +122,14 @@ def test_evaluate_tables_figures_and_report_of_one_run(
     assert sum(int(r["train_episodes"]) for r in stages) == len(logged)
     transfer = _csv(run / "report" / "transfer.csv")
     assert {(r["model"], r["vehicle"]) for r in transfer} >= {("stage_1", "bastion"), ("stage_0", "bastion")}
-    assert "## Per stage" in report.stdout and "## Per car" in report.stdout
+    assert "## Per stage" in stdout and "## Per car" in stdout
     for figure in ("members.png", "stages.png", "transfer.png"):
         assert (run / "report" / figure).stat().st_size > 5_000
 
 
-def test_report_over_a_submitit_multirun_with_a_failed_member(tmp_path: Path) -> None:
+def test_report_over_a_submitit_multirun_with_a_failed_member(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     sweep = tmp_path / "sweep"
     result = run_racekit(
         "train", "-m", "observation.lidar.rays=31,0", *QUICK, "hydra/launcher=submitit_local",
@@ -143,35 +138,40 @@ def test_report_over_a_submitit_multirun_with_a_failed_member(tmp_path: Path) ->
     assert result.returncode == 0, result.stderr[-3000:]
     assert (sweep / "0" / "eval" / "summary.json").exists()
     assert "observation.lidar.rays" in json.loads((sweep / "1" / "error.json").read_text())["error"]
-    report = run_racekit("report", str(sweep), cwd=tmp_path)
-    assert report.returncode == 0, report.stderr[-3000:]
+    assert cli_main(["report", str(sweep)]) == 0  # in this process, through the console script's entry point
+    stdout = capsys.readouterr().out
     rows = {r["member"]: r for r in _csv(sweep / "report" / "members.csv")}
     assert rows["0"]["status"] == "ok" and rows["0"]["overrides"] == "observation.lidar.rays=31"
     summary = json.loads((sweep / "0" / "eval" / "summary.json").read_text())
     assert float(rows["0"]["completion"]) == pytest.approx(summary["completion"])
     assert rows["1"]["status"] == "failed" and "observation.lidar.rays" in rows["1"]["error"]
     assert rows["1"]["completion"] == ""
-    assert "| 1 | observation.lidar.rays=0 | failed |" in report.stdout
-    assert (sweep / "report" / "report.md").read_text() in report.stdout
+    assert "| 1 | observation.lidar.rays=0 | failed |" in stdout
+    assert (sweep / "report" / "report.md").read_text() in stdout
 
 
 @pytest.mark.slow
-def test_thesis_pipeline_report_sets_the_thesis_tables_beside(tmp_path: Path) -> None:
+def test_thesis_pipeline_report_sets_the_thesis_tables_beside(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     run = tmp_path / "run"
     # The limit on a 3.7 km circuit takes minutes per car to solve, and these tables do not depend on it.
-    no_limit = {"RACEKIT_LIMIT": "off"}
-    result = run_racekit(
-        "train", "experiment=thesis", "budget.steps=160", "algo.learning_starts=50", "log.progress_bar=false",
-        f"hydra.run.dir={run}", cwd=tmp_path, env=no_limit,
-    )  # fmt: skip
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert json.loads((run / "eval" / "summary.json").read_text())["track"] == "Oschersleben"
-    evaluated = run_racekit("evaluate", str(run), "model=stages", cwd=tmp_path, env=no_limit)
-    assert evaluated.returncode == 0, evaluated.stderr[-3000:]
-    cars = run_racekit("evaluate", str(run), "model=stage_6", "vehicle=legran,k_series", cwd=tmp_path, env=no_limit)
-    assert cars.returncode == 0, cars.stderr[-3000:]
-    report = run_racekit("report", str(run), cwd=tmp_path, env=no_limit)
-    assert report.returncode == 0, report.stderr[-3000:]
+    monkeypatch.setenv("RACEKIT_LIMIT", "off")
+    # The pipeline's four commands in this process, through the console script's entry point (a process start each
+    # added seconds and no check).
+    commands = [
+        ["train", "experiment=thesis", "budget.steps=160", "algo.learning_starts=50", "log.progress_bar=false",
+         f"hydra.run.dir={run}"],
+        ["evaluate", str(run), "model=stages"],
+        ["evaluate", str(run), "model=stage_6", "vehicle=legran,k_series"],
+        ["report", str(run)],
+    ]  # fmt: skip
+    for command in commands:
+        code = cli_main(command)
+        report_stdout, err = capsys.readouterr()  # the last command's: the report's
+        assert code == 0, (command, err[-3000:])
+        if command[0] == "train":
+            assert json.loads((run / "eval" / "summary.json").read_text())["track"] == "Oschersleben"
     thesis = thesis_results()
     stages = _csv(run / "report" / "stages.csv")
     assert len(stages) == 8
@@ -186,7 +186,7 @@ def test_thesis_pipeline_report_sets_the_thesis_tables_beside(tmp_path: Path) ->
     assert set(transfer) == {"etk800", "legran", "k_series"}
     assert float(transfer["legran"]["thesis_completion"]) == pytest.approx(0.115)
     assert float(transfer["k_series"]["thesis_lap_s"]) == pytest.approx(140.9)
-    assert "thesis completion" in report.stdout
+    assert "thesis completion" in report_stdout
 
 
 def _fake_run(root: Path, config: dict[str, object], overrides: list[str], stages: int = 2) -> Path:

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -15,6 +13,7 @@ from drhelpers import deepracer_spec
 from racekit.core.errors import ConfigError
 from racekit.envs import RaceCore
 from racekit.run.runner import policy_for
+from racekit.tools.cli import main
 
 CAMERA = "observation=deepracer_camera"
 
@@ -64,30 +63,27 @@ def test_a_camera_beside_vector_components_is_refused_with_the_keys() -> None:
         policy_for("CnnPolicy", RaceCore(deepracer_spec(), n=1).observation_space)
 
 
-def test_a_bad_camera_value_exits_2_naming_the_key(tmp_path: Path) -> None:
+def test_a_bad_camera_value_exits_2_naming_the_key(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bad = "observation.camera.stack=5"
-    exe = Path(sys.executable).with_name("racekit")
-    result = subprocess.run(
-        [str(exe), "train", "experiment=deepracer_ex1", CAMERA, bad, f"hydra.run.dir={tmp_path / 'run'}"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False,
-    )  # fmt: skip
-    assert result.returncode == 2, result.stderr[-2000:]
-    assert bad.split("=")[0].split(".")[-1] in result.stderr and "Traceback" not in result.stderr
+    # In this process, through the console script's entry point (a process start added seconds and no check).
+    code = main(["train", "experiment=deepracer_ex1", CAMERA, bad, f"hydra.run.dir={tmp_path / 'run'}"])
+    err = capsys.readouterr().err
+    assert code == 2, err[-2000:]
+    assert bad.split("=")[0].split(".")[-1] in err and "Traceback" not in err
 
 
 @pytest.mark.slow
-def test_a_deepracer_preset_trains_a_cnn_policy_on_the_camera(tmp_path: Path) -> None:
+def test_a_deepracer_preset_trains_a_cnn_policy_on_the_camera(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """``racekit train experiment=deepracer_ex1 observation=deepracer_camera``, 128 steps of PPO: SB3's CnnPolicy
-    on (1, 120, 160) frames, the lap evaluated, and DeepRacer's model files name its camera and shallow CNN."""
-    exe = Path(sys.executable).with_name("racekit")
+    on (1, 120, 160) frames, the lap evaluated, and DeepRacer's model files name its camera and shallow CNN. In this
+    process, through the console script's entry point (a process start added seconds and no check)."""
     run = tmp_path / "run"
-    result = subprocess.run(
-        [str(exe), "train", "experiment=deepracer_ex1", CAMERA, "budget.steps=128", "algo.n_steps=64",
-         "algo.batch_size=64", "algo.n_epochs=1", "eval.select_every_steps=null", "log.progress_bar=false",
-         f"hydra.run.dir={run}"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=600, check=False,
-    )  # fmt: skip
-    assert result.returncode == 0, result.stderr[-3000:]
+    code = main(["train", "experiment=deepracer_ex1", CAMERA, "budget.steps=128", "algo.n_steps=64",
+                 "algo.batch_size=64", "algo.n_epochs=1", "eval.select_every_steps=null", "log.progress_bar=false",
+                 f"hydra.run.dir={run}"])  # fmt: skip
+    assert code == 0, capsys.readouterr().err[-3000:]
     with zipfile.ZipFile(run / "models" / "final.zip") as archive:
         data = json.loads(archive.read("data"))
     assert "ActorCriticCnnPolicy" in data["policy_class"]["__init__"]

@@ -7,8 +7,6 @@ from __future__ import annotations
 import bisect
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +18,8 @@ from racekit_deepracer.reward import SAMPLES_DIR, load_reward_function
 from shapely.geometry import LinearRing, Point, Polygon
 
 from racekit.core.config import load_spec
+from racekit.tools.cli import main
 
-EXE = Path(sys.executable).with_name("racekit")
 BOXES = ["objects=deepracer_boxes", "objects.obstacles.positions=[[0.3,1],[0.6,-1],[0.05,-1]]"]
 
 
@@ -113,16 +111,16 @@ def test_the_camera_frustum() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("race", ["deepracer_object_avoidance", "deepracer_head_to_bot"])
-def test_aws_object_avoidance_example_trains_unchanged_on_both_presets(tmp_path: Path, race: str) -> None:
+def test_aws_object_avoidance_example_trains_unchanged_on_both_presets(
+    tmp_path: Path, race: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     spec = load_spec([f"experiment={race}"])
     assert spec.reward["deepracer"].params.sample == "object_avoidance" and spec.objects.enabled
     run = tmp_path / "run"
-    result = subprocess.run(
-        [str(EXE), "train", f"experiment={race}", "budget.steps=300", "algo.n_steps=150", "algo.batch_size=50",
-         "eval.select_every_steps=null", "log.progress_bar=false", f"hydra.run.dir={run}"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=600, check=False,
-    )  # fmt: skip
-    assert result.returncode == 0, result.stderr[-3000:]
+    # In this process, through the console script's entry point (a process start added seconds and no check).
+    code = main(["train", f"experiment={race}", "budget.steps=300", "algo.n_steps=150", "algo.batch_size=50",
+                 "eval.select_every_steps=null", "log.progress_bar=false", f"hydra.run.dir={run}"])  # fmt: skip
+    assert code == 0, capsys.readouterr().err[-3000:]
     summary = json.loads((run / "eval" / "summary.json").read_text())
     assert summary["train"]["steps"] == 300
     trace = (run / "deepracer" / "training-simtrace" / "0-iteration.csv").read_text().splitlines()
