@@ -12,6 +12,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from racekit.core.config import load_spec
 from racekit.core.errors import ConfigError
 from racekit.envs import RaceCore
+from racekit.laptime.limit import cached_limit
 from racekit.run.demo_buffer import DemoReplayBuffer
 from racekit.run.demo_hook import Demonstrations, demonstrations_for
 
@@ -62,6 +63,14 @@ def test_half_of_every_minibatch_comes_from_the_demonstrations(demos: Demonstrat
     rows = batch.observations[32:].numpy()
     assert all(np.any(np.all(demos.observations == row, axis=1)) for row in rows)
     assert isinstance(buffer, ReplayBuffer)
+
+
+def test_the_plans_the_demonstrations_drove_are_kept_in_the_limits_cache(demos: Demonstrations) -> None:
+    """The replay and standing plans (~30 CPU s on the oval) are solved once: the next run with demonstrations, an
+    evaluation of the baseline or the residual action reads them from the limit's cache entry."""
+    spec = load_spec(DEMO)
+    entry = cached_limit(RaceCore(spec, n=1, seed=0).track, spec.vehicle)
+    assert entry is not None and entry["replay_plan"]["plan"] and entry["standing_plan"]["plan"]
 
 
 def test_demonstrations_need_the_steering_angle_action() -> None:

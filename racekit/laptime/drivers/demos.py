@@ -16,6 +16,7 @@ import numpy as np
 from racekit.core.errors import ConfigError
 from racekit.core.spec import ExperimentSpec
 from racekit.envs import RaceEnv
+from racekit.laptime import cache
 from racekit.laptime.drivers.lqr import LqrTracker
 from racekit.laptime.drivers.replay import place_on_plan, replay_plan, standing_driver
 from racekit.laptime.limit import solve_limit
@@ -46,6 +47,7 @@ def baseline_demonstrations(spec: ExperimentSpec, track: Track) -> Demonstration
     if spec.backend.type != "simple2d":
         raise ConfigError(f"demo=baseline: the replay plan is simple2d's model (got backend={spec.backend.type})")
     entry = solve_limit(track, spec.vehicle, check_mesh=False)
+    kept = (entry.get("replay_plan"), entry.get("standing_plan"))
     plan, stats = replay_plan(track, spec.vehicle, entry)
     if plan is None:
         raise ConfigError(f"demo=baseline: no replay plan for {spec.vehicle.name} on {track.name} ({stats})")
@@ -66,6 +68,10 @@ def baseline_demonstrations(spec: ExperimentSpec, track: Track) -> Demonstration
         obs = env.core.observe()[0]  # the placed car's observation
         lap = _drive(env, tracker, obs, rows)
         laps += [lap] if lap is not None else []
+    if (entry.get("replay_plan"), entry.get("standing_plan")) != kept:
+        # Solved here (the replay plan, and the standing plan at the first lap from rest: ~30 CPU s on the oval):
+        # kept in the limit's cache entry for the next run, as the baseline and the residual action keep theirs.
+        cache.store(entry["key"], entry)
     obs_, actions, rewards, next_obs, dones = (np.stack(column) for column in zip(*rows, strict=True))
     return Demonstrations(
         observations=obs_.astype(np.float32), actions=actions.astype(np.float32), rewards=rewards.astype(np.float64),
