@@ -89,11 +89,3 @@ def _trust_key(tmp_path_factory):
     if "RACEKIT_TRUST_KEY" not in os.environ:
         os.environ["RACEKIT_TRUST_KEY"] = str(tmp_path_factory.getbasetemp() / "trust.key")
     yield
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Run the slow end-to-end tests first (a stable sort: each kind keeps its order). pytest-xdist hands out the
-    tests in this order (after the ``xdist_group`` units, largest first), so the last ones to start are short and
-    both workers finish together, rather than one waiting on the other's last minute-long run (the slow tools tests
-    were collected near the end)."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
