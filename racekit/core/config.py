@@ -288,10 +288,14 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     return cfg
 
 
-def check_run_config(overrides: Sequence[str], multirun: bool) -> None:
+def check_run_config(overrides: Sequence[str], multirun: bool) -> str | None:
     """Compose as Hydra is about to (the sweep's master config for ``-m``) and refuse code in it.
 
     Hydra instantiates ``hydra.callbacks`` before racekit's job starts, so they are checked here, before Hydra runs.
+
+    Returns:
+        ``hydra.sweep.dir`` as this composition resolves it (a sweep's members are found there), or None where the
+        config does not compose or has no sweep folder.
     """
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
@@ -308,10 +312,15 @@ def check_run_config(overrides: Sequence[str], multirun: bool) -> None:
                 config_name=PRIMARY, overrides=list(overrides), run_mode=RunMode.MULTIRUN if multirun else RunMode.RUN
             )
     except (HydraException, OmegaConfBaseException):
-        return  # a config that does not compose is Hydra's to report, as it always has
+        return None  # a config that does not compose is Hydra's to report, as it always has
     finally:
         GlobalHydra.instance().clear()
     trust.check_data(cfg)
+    try:
+        sweep_dir = OmegaConf.select(cfg, "hydra.sweep.dir")
+    except OmegaConfBaseException:
+        return None  # an interpolation only Hydra's job can resolve: the sweep folder stays Hydra's
+    return str(sweep_dir) if sweep_dir else None
 
 
 def check_options(overrides: Sequence[str] = ()) -> None:

@@ -12,6 +12,7 @@ once its checkpoint loaded, and then only when it changed what the record holds 
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -83,6 +84,22 @@ def check_unused(run: RunDir) -> None:
         raise UsedRunDirError(
             f"hydra.run.dir={run.root}: this folder holds a run already (.hydra/overrides.yaml, models/): resume it "
             f"with racekit train resume={run.root}, or train into another folder (delete this one to start over)"
+        )
+
+
+def check_unused_sweep(sweep_dir: Path) -> None:
+    """Refuse to start a sweep in a folder whose members hold runs (Hydra's launchers would overwrite them).
+
+    Raises:
+        UsedRunDirError: naming the folder and its used members, with the resume command.
+    """
+    used = sorted(p for p in sweep_dir.glob("*") if p.is_dir() and holds_training(RunDir(p)))
+    if used:
+        names = ", ".join(p.name for p in used[:5]) + (", ..." if len(used) > 5 else "")
+        trained = [p for p in used if RunDir(p).progress.exists()] or used
+        raise UsedRunDirError(
+            f"hydra.sweep.dir={sweep_dir}: this folder holds a sweep already ({len(used)} member run(s): {names}): "
+            f"sweep into another folder, or resume a member with racekit train resume={trained[0]}"
         )
 
 

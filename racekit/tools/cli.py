@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import itertools
 import logging
+import re
 import sys
 import time
 import traceback
@@ -45,6 +46,7 @@ from racekit.run.record import (
     NO_HYDRA_RECORD,
     UsedRunDirError,
     check_unused,
+    check_unused_sweep,
     not_a_run,
     own_overrides,
     read_overrides,
@@ -270,7 +272,13 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
     if parsed.multirun and not any(getattr(parsed, dest, None) for dest in _SHOW_FLAGS):
         # The sweep's master config, whose callbacks Hydra instantiates first (a single run's config was checked by
         # check_options' composition); showing a config runs none of it.
-        check_run_config(overrides, multirun=True)
+        sweep_dir = check_run_config(overrides, multirun=True)
+        if sweep_dir is not None:
+            check_unused_sweep(Path(sweep_dir).expanduser())
+            if not any(o.startswith("hydra.sweep.dir=") for o in overrides):
+                # Fixed here, not by each process's own clock: the members (in other processes, on other nodes) and
+                # this master, which reads their error.json, then agree on one folder.
+                overrides = [*overrides, f"hydra.sweep.dir={_quoted(sweep_dir)}"]
     _failed_members.clear()
     started = time.time()
     try:
@@ -286,6 +294,13 @@ def _run_hydra(flags: list[str], overrides: list[str], command: str = "train") -
     except KeyboardInterrupt:
         return 130
     return _sweep_code(overrides, started) if parsed.multirun else 0
+
+
+def _quoted(value: str) -> str:
+    """``value`` as a Hydra override's value: quoted unless it is a plain path."""
+    if re.fullmatch(r"[\w./~-]+", value):
+        return value
+    return "'" + value.replace("'", "\\'") + "'"
 
 
 def _sweep_code(overrides: list[str], started: float) -> int:

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from racekit.tools.cli import main
-from tests.conftest import SHARED_RUN, copy_of_tiny_run
+from tests.conftest import SHARED_RUN, copy_of_tiny_run, run_racekit
 
 TinyRun = tuple[Path, subprocess.CompletedProcess[str]]
 
@@ -161,3 +161,29 @@ def test_a_sweep_with_a_failed_member_exits_2_naming_it(tmp_path: Path, capsys: 
     assert f"1 sweep member(s) failed: {sweep / '0'} (each has its error.json)" in err and "Traceback" not in err
     assert (sweep / "1" / "eval" / "summary.json").exists()  # the other member ran to its end
     assert json.loads((sweep / "0" / "error.json").read_text())["type"] == "ConfigError"
+
+    # The same sweep again into the same folder is refused before any member starts: Hydra's launchers would
+    # overwrite the members' records and models (issue 17).
+    kept = (sweep / "1" / "eval" / "summary.json").read_bytes()
+    code = main(["train", "-m", "experiment=thesis_formulation", "seed=2,1", "budget.steps=20",
+                 "algo.learning_starts=5", "log.progress_bar=false", f"hydra.sweep.dir={sweep}"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2, err[-2000:]
+    assert f"hydra.sweep.dir={sweep}: this folder holds a sweep already (2 member run(s): 0, 1)" in err
+    assert f"resume={sweep / '1'}" in err and "Traceback" not in err
+    assert (sweep / "1" / "eval" / "summary.json").read_bytes() == kept
+    assert json.loads((sweep / "0" / "error.json").read_text())["type"] == "ConfigError"  # the first sweep's
+
+
+def test_a_joblib_sweep_without_a_sweep_dir_exits_2_naming_its_failed_members(tmp_path: Path) -> None:
+    # joblib's workers are other processes: the master finds their error.json in the sweep folder it fixed itself
+    # (Hydra's default, outputs/multirun/DATE/TIME); it exited 0 when no hydra.sweep.dir= was given (issue 17).
+    result = run_racekit(
+        "train", "-m", "experiment=thesis_formulation", "seed=abc,xyz", "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2", cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 2, result.stderr[-3000:]
+    (sweep,) = (tmp_path / "outputs" / "multirun").glob("*/*")
+    members = [sweep.resolve() / "0", sweep.resolve() / "1"]
+    assert all(json.loads((m / "error.json").read_text())["type"] == "ConfigError" for m in members)
+    assert "2 sweep member(s) failed:" in result.stderr and "Traceback" not in result.stderr
