@@ -217,20 +217,40 @@ class ThreadSettings(Section):
 
 class DemoSettings(Section):
     """Demonstrations beside the agent's own data (``demo=baseline``): off-policy learners draw ``share`` of every
-    minibatch from them (RLPD's symmetric sampling). Runs with demonstrations are not pure RL: their summaries
-    say ``demonstrations``, and the learning benchmark labels them.
+    minibatch from them (RLPD's symmetric sampling); any learner can start from a policy cloned from them
+    (``bc_steps``, the only way they reach PPO). Runs with demonstrations are not pure RL: their summaries say
+    ``demonstrations``, and the learning benchmark labels them.
 
     Args:
         source: ``none``, or ``baseline`` (the LQR tracker on the limit's replay plan, in the training spec's env).
         laps: laps from rest at the start line.
         flying_laps: flying laps from the plan's own state at the start line.
-        share: the share of each minibatch drawn from the demonstrations.
+        random_laps: episodes from the training's own random starts (``curriculum.random_start``, never at rest):
+            the states off the start line's path that the agent meets, and the baseline's way back from them.
+        share: the share of each minibatch drawn from the demonstrations (off-policy learners; 0 for on-policy).
+        bc_steps: gradient steps of behaviour cloning before training (0: none): the policy's deterministic action
+            is fitted to the demonstrations' actions (mean squared error), an actor-critic's value to their
+            discounted returns.
+        dagger_rounds: after cloning, rounds in which the clone drives the same episodes, the demonstrator labels
+            each state it meets, and the policy is fitted again to every label so far (``bc_steps`` each; DAgger).
     """
 
     source: Literal["none", "baseline"] = "none"
     laps: int = Field(2, ge=0, le=100)
     flying_laps: int = Field(2, ge=0, le=100)
+    random_laps: int = Field(0, ge=0, le=1000)
     share: float = Field(0.5, ge=0.0, le=1.0)
+    bc_steps: int = Field(0, ge=0, le=1_000_000)
+    dagger_rounds: int = Field(0, ge=0, le=50)
+
+    @model_validator(mode="after")
+    def _used(self) -> DemoSettings:
+        if self.source != "none" and self.share == 0 and self.bc_steps == 0:
+            raise ValueError(
+                f"demo={self.source} with share=0 and bc_steps=0 uses its demonstrations nowhere: give demo.share "
+                "(off-policy learners) or demo.bc_steps (any learner)"
+            )
+        return self
 
 
 class Component(BaseModel):

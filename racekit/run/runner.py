@@ -32,7 +32,7 @@ from racekit.run.budget import learn_exactly
 from racekit.run.checkpoints import Progress, atomic_write, remove_stale
 from racekit.run.demo_buffer import DemoReplayBuffer, NStepDemoReplayBuffer
 from racekit.run.demo_hook import Demonstrations, demonstrations_for
-from racekit.run.evaluation import evaluate_model, lap_env, lap_score, model_policy, run_episodes
+from racekit.run.evaluation import Policy, evaluate_model, lap_env, lap_score, model_policy, run_episodes
 from racekit.run.figures import plot_training, plot_training_stages
 from racekit.run.model_files import load_model, load_replay_buffer
 from racekit.run.rewind import rewind, snapshot_best
@@ -41,6 +41,7 @@ from racekit.run.set_selection import SelectionTrack, drive_selection, selection
 from racekit.run.summary import EvalSummary, SummaryExtras
 from racekit.run.threads import configure_threads
 from racekit.run.track_sets import evaluate_set, training_tracks
+from racekit.run.warm_start import clone_behaviour
 from racekit.tracks import Track
 
 EPISODE_FIELDS = ["stage", "step", "fraction", "reward", "length", "completion", "lap_time", "termination"]
@@ -244,9 +245,13 @@ def make_model(
     """
     n_actions = int(np.prod(env.action_space.shape or (1,)))
     kwargs = entry.kwargs(spec.algo.params, n_actions, total_steps)
-    if demos is not None:
+    if demos is not None and spec.demo.share > 0:
         if not entry.off_policy:
-            raise ConfigError(f"demo={spec.demo.source}: demonstrations need an off-policy algorithm (sac, td3)")
+            raise ConfigError(
+                f"demo.share={spec.demo.share:g}: {spec.algo.type} learns from its own rollouts only; demonstrations "
+                "reach an on-policy learner as a behaviour-cloning warm start (demo=baseline_bc, or demo.share=0 "
+                "demo.bc_steps=N)"
+            )
         n_step = kwargs.get("replay_buffer_kwargs", {})
         kwargs["replay_buffer_class"] = NStepDemoReplayBuffer if n_step else DemoReplayBuffer
         kwargs["replay_buffer_kwargs"] = {**n_step, "demonstrations": demos, "share": spec.demo.share}
@@ -355,9 +360,11 @@ def train(
     if spec.demo.source != "none":
         demos = demonstrations_for(spec, track)
         best = f", best lap {min(demos.laps):.2f} s" if demos.laps else ""
+        uses = [f"{spec.demo.share:.0%} of every minibatch"] if spec.demo.share > 0 else []
+        uses += [f"{spec.demo.bc_steps} steps of behaviour cloning first"] if spec.demo.bc_steps else []
         print(
             f"racekit: demonstrations ({spec.demo.source}): {len(demos)} transitions, {len(demos.laps)} laps{best}; "
-            f"{spec.demo.share:.0%} of every minibatch (not pure RL)",
+            f"{' and '.join(uses)} (not pure RL)",
             flush=True,
         )
 
@@ -382,7 +389,17 @@ def train(
             if entry.off_policy and run.stage_replay(i - 1).exists():
                 load_replay_buffer(model, run.stage_replay(i - 1), run.root)
             return model
-        return make_model(spec, entry, env, total_steps, demos)
+        model = make_model(spec, entry, env, total_steps, demos)
+        if demos is not None and spec.demo.bc_steps:
+
+            def relabel(policy: Policy, round_: int) -> Demonstrations:
+                # Each round's episodes start where no earlier round's did (their own seeds).
+                own_seed = spec.model_copy(update={"seed": spec.seed + 1000 * (round_ + 1)})
+                return demonstrations_for(own_seed, track, policy)
+
+            report = clone_behaviour(model, demos, spec.demo.bc_steps, spec.seed, relabel, spec.demo.dagger_rounds)
+            print(report.line(), flush=True)
+        return model
 
     # -- accept the run, then take back what a killed session did after its record --------------------------------
     model = first_model()

@@ -4,7 +4,8 @@ The baseline is the LQR tracker on the limit's replay plan (:mod:`racekit.laptim
 about 1.01 of ``T_ref`` at the agents' 5 Hz as well as at 50 Hz. It drives ``demo.laps`` laps from rest (the
 evaluation's start: the launch, then the standing plan) and ``demo.flying_laps`` flying laps from the plan's own
 state at the start line, in an env built from the training spec, so every transition has the agent's observation,
-action space, action rate and reward.
+action space, action rate and reward. With ``demo.random_laps`` it also drives episodes from the training's own random
+starts, so the demonstrations cover the states beside the line that the agent meets, and the baseline's way back.
 """
 
 from __future__ import annotations
@@ -25,20 +26,26 @@ from racekit.run.evaluation import Policy, lap_env
 from racekit.tracks import Track
 
 
-def _drive(env: RaceEnv, driver: Policy, obs: np.ndarray, rows: list[tuple[Any, ...]]) -> float | None:
-    """One episode from ``obs``, each transition appended to ``rows``; the lap time, None where not completed."""
+def _drive(
+    env: RaceEnv, expert: Policy, obs: np.ndarray, rows: list[tuple[Any, ...]], driver: Policy | None = None
+) -> float | None:
+    """One episode from ``obs``, each transition appended to ``rows`` with ``expert``'s action; ``driver`` (if
+    given) chooses the actions taken. The lap time, None where not completed."""
     while True:
-        action = np.asarray(driver(obs), dtype=np.float32)
+        label = np.asarray(expert(obs), dtype=np.float32)  # first: the tracker localises itself on this state
+        action = label if driver is None else np.asarray(driver(obs), dtype=np.float32)
         next_obs, reward, terminated, truncated, info = env.step(action)
-        rows.append((obs, action, np.float64(reward), next_obs, np.bool_(terminated)))
+        ended = np.bool_(terminated or truncated)
+        rows.append((obs, label, np.float64(reward), next_obs, np.bool_(terminated), ended))
         obs = next_obs
         if terminated or truncated:
             lap = info.get("lap_time")
             return float(lap) if lap is not None and np.isfinite(lap) else None
 
 
-def baseline_demonstrations(spec: ExperimentSpec, track: Track) -> Demonstrations:
-    """``spec.demo``'s laps of the baseline on ``track`` (the replay plan is solved once and cached)."""
+def baseline_demonstrations(spec: ExperimentSpec, track: Track, driver: Policy | None = None) -> Demonstrations:
+    """``spec.demo``'s laps of the baseline on ``track`` (the replay plan is solved once and cached); with
+    ``driver``, its episodes driven by ``driver`` and labelled by the baseline (:func:`demonstrations_for`)."""
     if spec.action.type != "throttle_steer":
         raise ConfigError(
             f"demo=baseline: the baseline commands a steering angle, so the agent's action space must be "
@@ -55,10 +62,10 @@ def baseline_demonstrations(spec: ExperimentSpec, track: Track) -> Demonstration
     laps: list[float] = []
     env = lap_env(spec, track=track)
     for _ in range(spec.demo.laps):
-        driver = standing_driver(env, entry, plan)  # resets the env at the start line, at rest
+        launcher = standing_driver(env, entry, plan)  # resets the env at the start line, at rest
         obs, _ = env.reset(seed=spec.seed)
-        driver.reset()
-        lap = _drive(env, driver, obs, rows)
+        launcher.reset()
+        lap = _drive(env, launcher, obs, rows, driver)
         laps += [lap] if lap is not None else []
     for _ in range(spec.demo.flying_laps):
         tracker = LqrTracker(env, plan)
@@ -66,16 +73,27 @@ def baseline_demonstrations(spec: ExperimentSpec, track: Track) -> Demonstration
         place_on_plan(env, plan)
         tracker.reset()
         obs = env.core.observe()[0]  # the placed car's observation
-        lap = _drive(env, tracker, obs, rows)
+        lap = _drive(env, tracker, obs, rows, driver)
         laps += [lap] if lap is not None else []
+    if spec.demo.random_laps:
+        # The training's own starts (on the limit's plan, off its line and speed), never the standing ones: the
+        # tracker launches only through the standing plan, and the laps from rest above are those.
+        starts = spec.curriculum.random_start.model_copy(update={"standing_share": 0.0})
+        env.core.set_stage(1.0, random_start=starts)
+        tracker = LqrTracker(env, plan)
+        for episode in range(spec.demo.random_laps):
+            obs, _ = env.reset(seed=spec.seed + 1 + episode)
+            tracker.reset()
+            _drive(env, tracker, obs, rows, driver)  # a lap from anywhere is not a lap time
     if (entry.get("replay_plan"), entry.get("standing_plan")) != kept:
         # Solved here (the replay plan, and the standing plan at the first lap from rest: ~30 CPU s on the oval):
         # kept in the limit's cache entry for the next run, as the baseline and the residual action keep theirs.
         cache.store(entry["key"], entry)
-    obs_, actions, rewards, next_obs, dones = (np.stack(column) for column in zip(*rows, strict=True))
+    obs_, actions, rewards, next_obs, dones, ends = (np.stack(column) for column in zip(*rows, strict=True))
     return Demonstrations(
         observations=obs_.astype(np.float32), actions=actions.astype(np.float32), rewards=rewards.astype(np.float64),
         next_observations=next_obs.astype(np.float32), dones=dones.astype(bool), laps=tuple(laps),
+        ends=ends.astype(bool),
     )  # fmt: skip
 
 
