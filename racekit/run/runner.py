@@ -507,7 +507,8 @@ def train(
     if demos is not None:
         extras["demonstrations"] = {
             "source": spec.demo.source, "transitions": len(demos), "share": spec.demo.share,
-            "laps_s": [round(lap, 3) for lap in demos.laps],
+            "laps_s": [round(lap, 3) for lap in demos.laps], "bc_steps": spec.demo.bc_steps,
+            "dagger_rounds": spec.demo.dagger_rounds,
         }  # fmt: skip
     if progress.best is not None:
         extras["selection"] = progress.best

@@ -184,7 +184,7 @@ class SummaryExtras(TypedDict, total=False):
         t_replay_flying_ratio: that over the flying ``t_ref``.
         t_replay_ratio: the baseline's best lap from rest over ``t_ref`` from rest, where it completed one.
         demonstrations: a run trained with demonstrations (``demo=``), so not pure RL: ``{"source",
-            "transitions", "share", "laps_s"}``.
+            "transitions", "share", "laps_s", "bc_steps", "dagger_rounds"}``.
     """
 
     model: str
