@@ -85,3 +85,14 @@ def test_ppo_takes_demonstrations_only_as_a_warm_start() -> None:
         make_model(spec, ALGOS.get("ppo").factory(spec.algo.params), env, 100, demos)
     with pytest.raises(ConfigError, match="uses its demonstrations nowhere"):
         load_spec([*BC, "demo.bc_steps=0"])
+
+
+@pytest.mark.parametrize("demo", ["none", "baseline", "baseline_bc"])
+def test_every_demo_option_takes_the_cloning_keys_as_plain_overrides(demo: str) -> None:
+    # A key missing from an option's YAML would need Hydra's `+` to be set (it did for demo=baseline).
+    source = [] if demo == "none" else ["demo.bc_steps=7", "demo.dagger_rounds=2", "demo.random_laps=3"]
+    spec = load_spec(["experiment=racing", f"demo={demo}", *source])
+    if demo != "none":
+        assert (spec.demo.bc_steps, spec.demo.dagger_rounds, spec.demo.random_laps) == (7, 2, 3)
+    else:
+        assert (spec.demo.bc_steps, spec.demo.dagger_rounds, spec.demo.random_laps) == (0, 0, 0)

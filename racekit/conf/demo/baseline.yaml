@@ -5,3 +5,6 @@ source: baseline
 laps: 2
 flying_laps: 2
 share: 0.5
+random_laps: 0
+bc_steps: 0
+dagger_rounds: 0
