@@ -4,6 +4,7 @@ telemetry beside the limit's plan (:mod:`racekit.run.telemetry`)."""
 from __future__ import annotations
 
 import csv
+import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -25,12 +26,23 @@ from racekit.run.summary import (
     with_extras,
     write_summary,
 )
-from racekit.run.telemetry import Corner, LapTrace, corner_loss, find_corners, lap_trace, worst
+from racekit.run.telemetry import (
+    REVERSAL_GAP_DEG,
+    Corner,
+    LapTrace,
+    SteeringTrace,
+    corner_loss,
+    find_corners,
+    lap_trace,
+    steering_trace,
+    worst,
+)
 from racekit.tracks import Track
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
-TRAJECTORY_FIELDS = ["episode", "t", "x", "y", "s", "speed", "completion", "gear"]
+# steer_deg, throttle and brake: the actuators after the step (the road-wheel angle, the pedals 0-1).
+TRAJECTORY_FIELDS = ["episode", "t", "x", "y", "s", "speed", "completion", "gear", "steer_deg", "throttle", "brake"]
 
 TELEMETRY_FIELDS = ["episode", "s_m", "t_s", "speed_mps", "t_plan_s", "speed_plan_mps", "delta_t_s"]
 
@@ -100,7 +112,8 @@ def _row(env: RaceEnv, episode: int, info: dict[str, Any]) -> list[Any]:
     assert snap is not None
     return [
         episode, info["elapsed"], float(snap.x[0]), float(snap.y[0]), info["s"], float(snap.speed[0]),
-        info["completion"], int(state.gear[0]),
+        info["completion"], int(state.gear[0]), math.degrees(float(state.steer[0])), float(state.throttle[0]),
+        float(state.brake[0]),
     ]  # fmt: skip
 
 
@@ -159,7 +172,7 @@ def summarize(spec: ExperimentSpec, records: list[dict[str, Any]], track: Track 
 
 
 # What a record carries for the writer, beside its per-episode numbers.
-_WORKING = ("trajectory", "telemetry", "plan")
+_WORKING = ("trajectory", "telemetry", "plan", "steering", "steering_path")
 
 # Why there is no plan to set a lap beside, by what the limit has.
 _NO_PLAN = {
@@ -189,11 +202,17 @@ def attach_telemetry(
             rows[:, 1], rows[:, 6] * length, rows[:, 5], length, plan, completed=r["lap_time_s"] is not None
         )
         r["plan"] = plan
+        r["steering"] = steering_trace(rows[:, 1], rows[:, 8])
+        r["steering_path"] = (rows[:, 6] * length, rows[:, 8])
     best = max(driven, key=lap_score)
-    return telemetry_summary(best["episode"], best["telemetry"], plan, reference.t_ref_s is not None)
+    return telemetry_summary(
+        best["episode"], best["telemetry"], plan, reference.t_ref_s is not None, best["steering"]
+    )  # fmt: skip
 
 
-def telemetry_summary(episode: int, trace: LapTrace, plan: LimitPlan | None, has_limit: bool) -> TelemetrySummary:
+def telemetry_summary(
+    episode: int, trace: LapTrace, plan: LimitPlan | None, has_limit: bool, steering: SteeringTrace | None = None
+) -> TelemetrySummary:
     """``summary.json``'s ``telemetry`` of one lap.
 
     Args:
@@ -201,6 +220,7 @@ def telemetry_summary(episode: int, trace: LapTrace, plan: LimitPlan | None, has
         trace: its trace.
         plan: the limit's plan (None: the lap's trace only).
         has_limit: there is a limit (without a plan: a provider that gives none).
+        steering: how the lap steered (None: not recorded).
     """
     corners = lap_corners(trace, plan)
     out: TelemetrySummary = {
@@ -215,6 +235,12 @@ def telemetry_summary(episode: int, trace: LapTrace, plan: LimitPlan | None, has
             for c, loss in worst([(c, loss) for c, loss in corners if loss is not None])
         ],
     }
+    if steering is not None:
+        out["steering"] = {
+            "reversals_per_s": round(steering.reversals_per_s, 3),
+            "mean_rate_deg_s": round(steering.mean_rate_deg_s, 2),
+            "gap_deg": REVERSAL_GAP_DEG,
+        }
     if plan is None:
         out["note"] = _NO_PLAN[has_limit]
     return out
@@ -302,6 +328,7 @@ def write_telemetry(summary: Mapping[str, Any], records: list[dict[str, Any]], o
     plot_telemetry(
         lap["telemetry"], plan, lap_corners(lap["telemetry"], plan), out.telemetry_figure,
         title=f"{_title(summary)}, episode {shown['episode']}", note=shown.get("note", ""),
+        steering=lap.get("steering_path"),
     )  # fmt: skip
 
 
@@ -440,4 +467,7 @@ def format_telemetry(telemetry: Mapping[str, Any]) -> str:
     worst_corners = telemetry.get("worst_corners") or []
     if worst_corners:
         text += "; most in " + ", ".join(f"{w['corner']} {w['time_lost_s']:+.2f} s" for w in worst_corners)
+    steering = telemetry.get("steering")
+    if steering:
+        text += f"; steering reversals {steering['reversals_per_s']:.2f}/s"
     return text

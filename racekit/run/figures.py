@@ -34,8 +34,8 @@ def _draw_track(ax: Any, track: Track) -> None:
 
 
 def _speed_points(records: list[dict[str, Any]]) -> np.ndarray:
-    """(n, 8) trajectory rows of every episode (``TRAJECTORY_FIELDS``), float."""
-    return np.array([row for r in records for row in r["trajectory"]], dtype=float).reshape(-1, 8)
+    """(n, 11) trajectory rows of every episode (``TRAJECTORY_FIELDS``), float."""
+    return np.array([row for r in records for row in r["trajectory"]], dtype=float).reshape(-1, 11)
 
 
 def plot_path(
@@ -84,9 +84,11 @@ def plot_telemetry(
     out: Path,
     title: str = "",
     note: str = "",
+    steering: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> None:
     """Speed against distance for the lap and the limit's plan from rest, the delta-time trace below (time lost
-    against the plan, rising where the lap is slower), the plan's corners shaded and the worst three marked.
+    against the plan, rising where the lap is slower), the lap's road-wheel angle at the bottom, the plan's corners
+    shaded and the worst three marked.
 
     Args:
         trace: the lap's trace.
@@ -95,9 +97,14 @@ def plot_telemetry(
         out: the PNG to write.
         title: the figure's title.
         note: why there is no plan.
+        steering: ``(distance m, road-wheel angle deg)`` of the lap's steps (None: no steering panel).
     """
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig, (ax_v, ax_d) = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    ratios = [3, 2, 1.5] if steering is not None else [3, 2]
+    fig, axes = plt.subplots(
+        len(ratios), 1, figsize=(11, 6.5 + 1.6 * (len(ratios) - 2)), sharex=True, gridspec_kw={"height_ratios": ratios}
+    )  # fmt: skip
+    ax_v, ax_d = axes[0], axes[1]
     if plan is not None:
         ax_v.plot(plan.s, plan.v * 3.6, color="0.45", lw=1.2, label=f"plan ({plan.source}, from rest)")
     ax_v.plot(trace.s, trace.v * 3.6, color="tab:blue", lw=1.2, label="lap")
@@ -106,7 +113,7 @@ def plot_telemetry(
     ax_v.set_title(title, fontsize=10)
     bad = {c.name: loss for c, loss in worst([(c, loss) for c, loss in corners if loss is not None])}
     for corner, _ in corners:
-        for ax in (ax_v, ax_d):
+        for ax in axes:
             ax.axvspan(
                 corner.s_start, corner.s_end, color="crimson" if corner.name in bad else "0.85", alpha=0.18, lw=0
             )
@@ -124,7 +131,13 @@ def plot_telemetry(
     else:
         ax_d.text(0.5, 0.5, note or "no plan: no delta-time", ha="center", va="center", transform=ax_d.transAxes)
         ax_d.set_yticks([])
-    ax_d.set_xlabel("distance along the centre line (m)")
+    if steering is not None:
+        distance, angle = steering
+        ax_s = axes[2]
+        ax_s.plot(distance, angle, color="tab:green", lw=0.8)
+        ax_s.axhline(0.0, color="0.5", lw=0.8)
+        ax_s.set_ylabel("steering (deg)")
+    axes[-1].set_xlabel("distance along the centre line (m)")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)

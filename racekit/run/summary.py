@@ -75,6 +75,21 @@ class WorstCorner(TypedDict):
     time_lost_s: float
 
 
+class SteeringSummary(TypedDict):
+    """``telemetry.steering``: how the lap steered (:class:`racekit.run.telemetry.SteeringTrace`).
+
+    Keys:
+        reversals_per_s: turning points of the road-wheel angle with a swing of at least ``gap_deg``, per second.
+            Sawing at the wheel between actions reads the action rate; it scrubs speed through the tyres.
+        mean_rate_deg_s: the road-wheel angle's total travel over the lap's duration, deg/s.
+        gap_deg: the swing that counts as a reversal, degrees of road-wheel angle.
+    """
+
+    reversals_per_s: float
+    mean_rate_deg_s: float
+    gap_deg: float
+
+
 class TelemetrySummary(TypedDict):
     """``telemetry``: the best lap's speed and time against distance beside the limit's plan (the traces are in
     ``telemetry.csv``, the figure in ``telemetry.png``).
@@ -89,6 +104,7 @@ class TelemetrySummary(TypedDict):
             ``t_ref_s``); None without a plan.
         corners: every corner of the plan, in order along the lap.
         worst_corners: the (up to) three corners that lost the most, most first.
+        steering: how the lap steered (:class:`SteeringSummary`).
         note: what is missing and why (no limit for this backend).
     """
 
@@ -99,6 +115,7 @@ class TelemetrySummary(TypedDict):
     delta_t_s: float | None
     corners: list[CornerSummary]
     worst_corners: list[WorstCorner]
+    steering: NotRequired[SteeringSummary]
     note: NotRequired[str]
 
 

@@ -207,3 +207,54 @@ def worst(losses: list[tuple[Corner, float]], count: int = 3) -> list[tuple[Corn
     """The ``count`` corners that lost the most time (those that lost any), most first."""
     lost = [(c, loss) for c, loss in losses if loss > 0.0]
     return sorted(lost, key=lambda cl: -cl[1])[:count]
+
+
+#: A steering reversal counts where the road wheels turn back by at least this angle, degrees. Driver studies count
+#: reversals of the steering wheel with a gap of a few degrees; a gap of one degree at the road wheels is a
+#: steering-wheel swing of ~15 degrees on a road car, well above a tracking correction.
+REVERSAL_GAP_DEG = 1.0
+
+
+@dataclass(frozen=True)
+class SteeringTrace:
+    """How a lap steered: the road-wheel angle's reversals and its mean rate.
+
+    Args:
+        reversals: turning points of the road-wheel angle with a swing of at least :data:`REVERSAL_GAP_DEG`.
+        reversals_per_s: ``reversals`` over the lap's duration, 1/s. A policy that saws at the wheel between two
+            actions (a limit cycle at half the action rate, which scrubs speed through the tyres) reads the action
+            rate itself, a turning point at every action; a smooth driver a fraction of one.
+        mean_rate_deg_s: the road-wheel angle's total travel over the lap's duration, deg/s.
+    """
+
+    reversals: int
+    reversals_per_s: float
+    mean_rate_deg_s: float
+
+
+def steering_trace(t: np.ndarray, steer_deg: np.ndarray, gap_deg: float = REVERSAL_GAP_DEG) -> SteeringTrace:
+    """A lap's :class:`SteeringTrace` from its rows.
+
+    Args:
+        t: (K,) time of each row, s.
+        steer_deg: (K,) road-wheel angle after each step, degrees.
+        gap_deg: the swing that makes a turning point a reversal, degrees.
+    """
+    t, steer_deg = np.asarray(t, dtype=np.float64), np.asarray(steer_deg, dtype=np.float64)
+    duration = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    # The last turning point and the direction the wheel has turned since: a turn back of gap_deg is a reversal.
+    extreme, direction, reversals = (float(steer_deg[0]) if len(steer_deg) else 0.0), 0, 0
+    for angle in steer_deg[1:]:
+        if direction == 0:
+            if abs(angle - extreme) >= gap_deg:
+                direction, extreme = (1 if angle > extreme else -1), float(angle)
+        elif (angle - extreme) * direction > 0.0:
+            extreme = float(angle)
+        elif (extreme - angle) * direction >= gap_deg:
+            direction, extreme, reversals = -direction, float(angle), reversals + 1
+    travel = float(np.sum(np.abs(np.diff(steer_deg))))
+    return SteeringTrace(
+        reversals=reversals,
+        reversals_per_s=reversals / duration if duration > 0.0 else 0.0,
+        mean_rate_deg_s=travel / duration if duration > 0.0 else 0.0,
+    )

@@ -15,7 +15,7 @@ from racekit.envs.core import build_track
 from racekit.run.evaluation import format_summary, lap_env, run_episodes, summarize, write_evaluation
 from racekit.run.limit_hook import LimitPlan
 from racekit.run.rundir import EvalDir
-from racekit.run.telemetry import find_corners, lap_trace
+from racekit.run.telemetry import REVERSAL_GAP_DEG, find_corners, lap_trace, steering_trace
 
 LENGTH = 800.0
 
@@ -119,3 +119,25 @@ def test_without_a_limit_an_evaluation_writes_the_laps_trace_only_and_says_so(
     assert out.telemetry_figure.stat().st_size > 10_000
     print(format_summary(summary))
     assert "telemetry: no limit for this car and backend: the lap's trace only" in capsys.readouterr().out
+
+
+def test_sawing_at_the_wheel_between_actions_reverses_at_every_action() -> None:
+    """+-15 deg on alternate actions at 5 Hz for 10 s: a turning point at each of the 49 inner actions, 30 deg of
+    travel per action (150 deg/s)."""
+    t = np.arange(51) * 0.2
+    saw = steering_trace(t, np.where(np.arange(51) % 2 == 0, 15.0, -15.0))
+    assert saw.reversals == 49
+    assert saw.reversals_per_s == pytest.approx(4.9)
+    assert saw.mean_rate_deg_s == pytest.approx(150.0)
+
+
+def test_a_slow_weave_reverses_twice_a_period_and_tracking_noise_not_at_all() -> None:
+    """A 0.25 Hz sine of 5 deg over 20 s turns back twice per period (10 reversals: 2 f T, 0.5/s) and travels
+    4 A f = 5 deg/s; a ripple under the gap around a held angle is no reversal."""
+    t = np.linspace(0.0, 20.0, 2001)
+    weave = steering_trace(t, 5.0 * np.sin(2.0 * np.pi * 0.25 * t))
+    assert weave.reversals == 10
+    assert weave.reversals_per_s == pytest.approx(0.5)
+    assert weave.mean_rate_deg_s == pytest.approx(5.0, rel=1e-3)
+    ripple = 3.0 + 0.45 * REVERSAL_GAP_DEG * np.sin(2.0 * np.pi * 2.0 * t)
+    assert steering_trace(t, ripple).reversals == 0

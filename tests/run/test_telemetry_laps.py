@@ -26,6 +26,7 @@ from racekit.run.evaluation import format_summary, lap_env, run_episodes, summar
 from racekit.run.limit_hook import limit_for
 from racekit.run.rundir import EvalDir, RunDir
 from racekit.run.summary import EvalSummary
+from racekit.run.telemetry import steering_trace
 from racekit.tools.cli import main
 from racekit.tools.report import build_report
 from racekit.tracks import Track
@@ -172,3 +173,11 @@ def test_the_baselines_lap_loses_a_few_tenths_and_says_where(
     assert f"time lost against the plan: {telemetry['delta_t_s']:+.2f} s over the lap" in printed
     written = EvalDir(out)
     assert written.telemetry.exists() and written.plan_trace.exists() and written.telemetry_figure.exists()
+    # The road-wheel angle of every step is in trajectories.csv; the summary counts its reversals from it.
+    with open(written.trajectories) as handle:
+        rows = list(csv.DictReader(handle))
+    t = np.array([float(r["t"]) for r in rows])
+    steer = np.array([float(r["steer_deg"]) for r in rows])
+    assert steering_trace(t, steer).reversals_per_s == pytest.approx(telemetry["steering"]["reversals_per_s"], abs=1e-3)
+    assert np.max(np.abs(steer)) > 1.0  # it steers through the bends
+    assert telemetry["steering"]["reversals_per_s"] < 1.0  # and does not saw at the wheel on the way
