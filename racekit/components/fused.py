@@ -35,6 +35,7 @@ op code                               numpy twin
 ``RewardOp.CENTRE_OFFSET``            ``rewards.centre_offset``
 ``RewardOp.LAP_FINISH``               ``rewards.lap_finish``
 ``RewardOp.OFF_TRACK_ENERGY``         ``rewards.off_track_energy``
+``RewardOp.STEERING_CHANGE``          ``rewards.steering_change``
 ``TerminationOp.OFF_ROAD``            ``terminations.off_road``
 ``TerminationOp.WRONG_WAY``           ``terminations.wrong_way``
 ``TerminationOp.DAMAGE``              ``terminations.damage``
@@ -99,6 +100,7 @@ class RewardOp(IntEnum):
     CENTRE_OFFSET = 5  # args: per_metre
     LAP_FINISH = 6  # args: per_mps
     OFF_TRACK_ENERGY = 7  # args: per_jkg
+    STEERING_CHANGE = 8  # args: scale
 
 
 class TerminationOp(IntEnum):
@@ -845,6 +847,8 @@ def _judge_car(
         elif op == RewardOp.LAP_FINISH:  # rewards.lap_finish: the episode's average speed, on success
             per_mps = params[p, 0]
             value = per_mps * (target[i] / elapsed[i]) if kind == Kind.SUCCESS else 0.0
+        elif op == RewardOp.STEERING_CHANGE:  # rewards.steering_change
+            value = -params[p, 0] * (steer_rate[i] * steer_rate[i])
         else:  # RewardOp.OFF_TRACK_ENERGY: rewards.off_track_energy
             per_jkg = params[p, 0]
             value = -per_jkg * (0.5 * (speed[i] * speed[i])) if not on_road[i] else 0.0

@@ -121,6 +121,30 @@ def steering_rate(params: SteeringRateParams, world: World) -> RewardTerm:
     return RewardTerm(params, fn, fz.FusedTerm(fz.RewardOp.STEERING_RATE, args))
 
 
+class SteeringChangeParams(TermParams):
+    """A price on changing the steering between actions, the same at every speed.
+
+    Args:
+        scale: penalty for a change of the whole lock-to-lock range in one action; the term is
+            ``-scale * rate^2`` with ``rate`` the change as a share of that range (``action=direct``: half the
+            change of the steering action).
+    """
+
+    scale: float = Field(1.0, ge=0.0)
+
+
+@REWARDS.register("steering_change", SteeringChangeParams)
+def steering_change(params: SteeringChangeParams, world: World) -> RewardTerm:
+    """-scale x rate^2: a policy that saws at the wheel between actions (a limit cycle at half the action rate,
+    which scrubs speed through the tyres on every straight) pays for each swing, a tracking correction almost
+    nothing. Unlike ``steering_rate`` (thesis eq. 10, scaled by v^2) it does not make driving slower cheaper."""
+
+    def fn(ctx: StepContext) -> np.ndarray:
+        return -params.scale * (ctx.steer_rate * ctx.steer_rate)
+
+    return RewardTerm(params, fn, fz.FusedTerm(fz.RewardOp.STEERING_CHANGE, (params.scale,)))
+
+
 class CrashParams(TermParams):
     """Thesis eq. 11, as coded: ``scale * (-|theta| / (pi/2)) * gamma * v^2``.
 
