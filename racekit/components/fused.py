@@ -100,7 +100,7 @@ class RewardOp(IntEnum):
     CENTRE_OFFSET = 5  # args: per_metre
     LAP_FINISH = 6  # args: per_mps
     OFF_TRACK_ENERGY = 7  # args: per_jkg
-    STEERING_CHANGE = 8  # args: scale
+    STEERING_CHANGE = 8  # args: per_metre
 
 
 class TerminationOp(IntEnum):
@@ -848,7 +848,8 @@ def _judge_car(
             per_mps = params[p, 0]
             value = per_mps * (target[i] / elapsed[i]) if kind == Kind.SUCCESS else 0.0
         elif op == RewardOp.STEERING_CHANGE:  # rewards.steering_change
-            value = -params[p, 0] * (steer_rate[i] * steer_rate[i])
+            gained = max(distance[i] - distance_before[i], 0.0)
+            value = -params[p, 0] * (steer_rate[i] * steer_rate[i]) * gained
         else:  # RewardOp.OFF_TRACK_ENERGY: rewards.off_track_energy
             per_jkg = params[p, 0]
             value = -per_jkg * (0.5 * (speed[i] * speed[i])) if not on_road[i] else 0.0

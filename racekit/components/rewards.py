@@ -122,27 +122,30 @@ def steering_rate(params: SteeringRateParams, world: World) -> RewardTerm:
 
 
 class SteeringChangeParams(TermParams):
-    """A price on changing the steering between actions, the same at every speed.
+    """A price on changing the steering between actions, per metre driven.
 
     Args:
-        scale: penalty for a change of the whole lock-to-lock range in one action; the term is
-            ``-scale * rate^2`` with ``rate`` the change as a share of that range (``action=direct``: half the
-            change of the steering action).
+        per_metre: penalty per metre of centre line gained for a change of the whole lock-to-lock range in one
+            action; the term is ``-per_metre * rate^2 * metres`` with ``rate`` the change as a share of that range
+            (``action=direct``: half the change of the steering action).
     """
 
-    scale: float = Field(1.0, ge=0.0)
+    per_metre: float = Field(0.25, ge=0.0)
 
 
 @REWARDS.register("steering_change", SteeringChangeParams)
 def steering_change(params: SteeringChangeParams, world: World) -> RewardTerm:
-    """-scale x rate^2: a policy that saws at the wheel between actions (a limit cycle at half the action rate,
-    which scrubs speed through the tyres on every straight) pays for each swing, a tracking correction almost
-    nothing. Unlike ``steering_rate`` (thesis eq. 10, scaled by v^2) it does not make driving slower cheaper."""
+    """-per_metre x rate^2 x metres gained: a policy that saws at the wheel between actions (a limit cycle at half
+    the action rate, which scrubs speed through the tyres on every straight) pays for each swing, a tracking
+    correction almost nothing. Priced per metre, not per step or by v^2: a lap's price then depends on how it
+    steers, not on how fast it drives (``steering_rate``, thesis eq. 10, makes slower driving cheaper), and a car
+    that stands still or ends its episode early saves nothing (a price per step would teach it to stop)."""
 
     def fn(ctx: StepContext) -> np.ndarray:
-        return -params.scale * (ctx.steer_rate * ctx.steer_rate)
+        gained = np.maximum(ctx.after.distance - ctx.before.distance, 0.0)
+        return -params.per_metre * (ctx.steer_rate * ctx.steer_rate) * gained
 
-    return RewardTerm(params, fn, fz.FusedTerm(fz.RewardOp.STEERING_CHANGE, (params.scale,)))
+    return RewardTerm(params, fn, fz.FusedTerm(fz.RewardOp.STEERING_CHANGE, (params.per_metre,)))
 
 
 class CrashParams(TermParams):

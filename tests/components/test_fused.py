@@ -45,7 +45,7 @@ SPECS = {
         *SHORT,
         "observation.track_ahead.normalize=false",
         "curriculum.stages=[{fraction: 0.03, steps: 9}]",
-        "+reward.smooth={type: steering_change, scale: 2.0}",
+        "+reward.smooth={type: steering_change, per_metre: 2.0}",
     ],
 }
 

@@ -107,29 +107,32 @@ def test_off_track_energy_prices_leaving_the_road_by_the_speed() -> None:
 
 
 @pytest.mark.parametrize("compiled", [True, False])
-def test_steering_change_prices_each_swing_by_its_square_at_any_speed(compiled: bool) -> None:
-    """Only the steering-change term, scale 3: holding the wheel is free; a swing from -0.4 to +0.6 of full lock
-    (half of the lock-to-lock range: rate 0.5) costs 3 x 0.5^2 = 0.75, the same after the car has picked up speed."""
+def test_steering_change_prices_each_swing_by_its_square_per_metre(compiled: bool) -> None:
+    """Only the steering-change term, 3 per metre: holding the wheel is free; a swing from -0.1 to +0.1 of full lock
+    (a tenth of the lock-to-lock range: rate 0.1) costs 3 x 0.1^2 per metre the step gained; standing still, any
+    swing is free."""
     overrides = ["reward=racing", "termination=racing", "action=direct"]
     change_only = [
         *overrides, "reward.progress.weight=0.0", "reward.time.weight=0.0", "reward.finish.weight=0.0",
-        "reward.off_track.weight=0.0", "+reward.smooth={type: steering_change, scale: 3.0}",
+        "reward.off_track.weight=0.0", "+reward.smooth={type: steering_change, per_metre: 3.0}",
     ]  # fmt: skip
     core = RaceCore(load_spec(change_only), n=1, seed=0, compiled=compiled)
     core.set_stage(1.0, random_start=None)
     core.reset()
     assert (core.fused is not None) == compiled
-    first = core.step(np.array([[1.0, -0.4]])).reward[0]  # from the reset's straight wheel: rate 0.2
-    held = core.step(np.array([[1.0, -0.4]])).reward[0]
-    swing = core.step(np.array([[1.0, 0.6]])).reward[0]
-    assert first == pytest.approx(-3.0 * 0.2**2)
-    assert held == 0.0
-    assert swing == pytest.approx(-0.75)
+    assert core.step(np.array([[-1.0, 1.0]])).reward[0] == 0.0  # braking at rest: no metres gained
+    assert core.step(np.array([[-1.0, -1.0]])).reward[0] == 0.0
     for _ in range(10):
-        core.step(np.array([[1.0, 0.0]]))
-    speed = core.snap.speed[0] if core.snap is not None else math.nan
-    assert speed > 5.0
-    assert core.step(np.array([[1.0, -1.0]])).reward[0] == pytest.approx(-0.75)
+        core.step(np.array([[1.0, -0.1]]))
+    before = core.snap.distance[0] if core.snap is not None else math.nan
+    held = core.step(np.array([[1.0, -0.1]])).reward[0]
+    middle = core.snap.distance[0] if core.snap is not None else math.nan
+    swing = core.step(np.array([[1.0, 0.1]])).reward[0]
+    after = core.snap.distance[0] if core.snap is not None else math.nan
+    assert held == 0.0
+    assert after - middle > 1.0  # under way: metres gained in the step
+    assert swing == pytest.approx(-3.0 * 0.1**2 * (after - middle))
+    assert middle > before
 
 
 def test_grip_action_steers_for_the_asked_share_of_the_grip() -> None:
