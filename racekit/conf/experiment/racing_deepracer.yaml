@@ -18,3 +18,5 @@ observation:
 reward:
   progress: {per_metre: 4.0}
   finish: {per_mps: 10.0}
+  # racing_batched's price on steering swings is not measured on this car: its results above are without it.
+  smooth: {per_metre: 0.0}
