@@ -12,7 +12,10 @@ from tests.conftest import run_racekit
 def test_the_preset_is_the_racing_formulation_on_128_ppo_cars() -> None:
     spec, racing = load_spec(["experiment=racing_batched"]), load_spec(["experiment=racing"])
     assert spec.algo.type == "ppo" and spec.n_envs == 128 and racing.algo.type == "sac"
-    assert spec.observation == racing.observation and spec.reward == racing.reward
+    assert spec.observation == racing.observation
+    # racing's reward terms and a price on steering swings (reward=racing_smooth)
+    assert spec.reward == load_spec(["experiment=racing", "reward=racing_smooth"]).reward
+    assert list(spec.reward) == [*racing.reward, "steering"] and spec.reward["steering"].type == "steering_change"
     assert spec.termination == racing.termination
     assert spec.curriculum.random_start == racing.curriculum.random_start
     assert [stage.steps for stage in spec.curriculum.stages] == [15_000_000]

@@ -3,7 +3,7 @@
 # learned by PPO on 128 cars at once instead of SAC on 8: the compiled batched step makes ~20,000 env steps/s on one
 # core, where SAC's gradient steps hold a run to ~300, and PPO turns that throughput into laps: 1.23 of T_ref after
 # 300 s on the oval against SAC's 1.46, 1.08 after 840 s. The ablations: docs/results/learning/2026-12-17-batched.md.
-# A price on steering swings per metre (reward.smooth): without it the policy learned to saw at the wheel between
+# reward=racing_smooth: racing's terms and a price on steering swings per metre. Without it the policy learned to saw at the wheel between
 # actions, +-15 deg at 160 km/h, scrubbing speed on every straight. With it: 1.069 on the oval after 15M steps
 # against 1.089 (3 seeds each), 1.197 on Spielberg after 20 minutes against 1.240; priced per step instead, the cars
 # learned to stall. docs/results/learning/2026-12-18-steering/.
@@ -11,11 +11,10 @@ defaults:
   - racing
   - override /algo: ppo_racing
   - override /curriculum: racing_batched
+  - override /reward: racing_smooth
 
 name: racing_batched
 n_envs: 128
-reward:
-  smooth: {type: steering_change, weight: 1.0, per_metre: 0.2}
 eval:
   select_every_steps: 200000  # a selection lap every ~10 s of training
 checkpoint:

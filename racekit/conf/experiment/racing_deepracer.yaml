@@ -9,6 +9,9 @@ defaults:
   - racing_batched
   - override /vehicle: deepracer
   - override /track: reinvent2018
+  # racing_batched's price on steering swings (reward=racing_smooth) is not measured on this car: its results above
+  # are without it.
+  - override /reward: racing
 
 name: racing_deepracer
 env:
@@ -18,5 +21,4 @@ observation:
 reward:
   progress: {per_metre: 4.0}
   finish: {per_mps: 10.0}
-  # racing_batched's price on steering swings is not measured on this car: its results above are without it.
-  smooth: {per_metre: 0.0}
+
