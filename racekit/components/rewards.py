@@ -130,7 +130,7 @@ class SteeringChangeParams(TermParams):
             (``action=direct``: half the change of the steering action).
     """
 
-    per_metre: float = Field(0.25, ge=0.0)
+    per_metre: float = Field(0.2, ge=0.0)
 
 
 @REWARDS.register("steering_change", SteeringChangeParams)

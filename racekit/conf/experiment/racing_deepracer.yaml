@@ -21,4 +21,3 @@ observation:
 reward:
   progress: {per_metre: 4.0}
   finish: {per_mps: 10.0}
-
