@@ -68,6 +68,20 @@ def selection_tracks(spec: ExperimentSpec) -> list[SelectionTrack]:
     return chosen
 
 
+def lap_pace(lap_s: float | None, t_ref_s: float | None, length_m: float) -> float | None:
+    """The number that ranks one track's lap among a set's: its ratio to ``T_ref``, or where the backend has no
+    limit its lap time over the track's length, s/m (None: no lap).
+
+    Args:
+        lap_s: the lap, s (None: not completed).
+        t_ref_s: the track's limit from rest, s (None: none for this car and backend).
+        length_m: the track's length, m.
+    """
+    if lap_s is None:
+        return None
+    return lap_s / t_ref_s if t_ref_s else lap_s / length_m
+
+
 def drive_selection(tracks: list[SelectionTrack], policy: Policy) -> dict[str, Any]:
     """One lap on each of ``tracks``: ``{"completion"`` (mean), ``"ratio"`` (median, None where not a number),
     ``"lap_time_s"`` (None: lap times of different tracks do not add up), ``"tracks_completed"``, ``"tracks"``
@@ -84,7 +98,7 @@ def drive_selection(tracks: list[SelectionTrack], policy: Policy) -> dict[str, A
         ratio = lap / t.t_ref_s if (lap is not None and t.t_ref_s) else None
         completions.append(record["completion"])
         ratios.append(ratio)
-        paces.append(ratio if ratio is not None else (lap / t.length_m if lap is not None else None))
+        paces.append(lap_pace(lap, t.t_ref_s, t.length_m))
         per_track[t.name] = None if ratio is None else round(ratio, 4)
     return {
         "completion": float(np.mean(completions)),

@@ -60,11 +60,37 @@ DISTRIBUTIONS = ("uniform", "loguniform", "int", "intlog", "choice")
 def objective_value(completion: float, best_lap_s: float | None) -> float:
     """What ``racekit tune`` minimises: the best lap in seconds; without a lap ``NO_LAP_S * (2 - completion)``,
     worse than any lap, and better the more of the lap was driven (the order of
-    :func:`racekit.run.evaluation.lap_score`).
+    :func:`racekit.run.evaluation.lap_score`). On a track set the lap is the median pace over its tracks (each
+    lap over its ``T_ref``, :func:`racekit.run.set_selection.lap_pace`): lap times of different tracks do not add
+    up, and a study on a set ranks its trials by how close to the limit they drive across it.
+
+    Args:
+        completion: share of the lap driven (on a set: the mean over its tracks), 0-1.
+        best_lap_s: the best lap, s (on a set: the median pace); None without one.
     """
     if best_lap_s is not None:
         return float(best_lap_s)
     return NO_LAP_S * (2.0 - min(max(completion, 0.0), 1.0))
+
+
+def trial_value(summary: dict[str, Any]) -> float:
+    """A finished trial's :func:`objective_value` from its evaluation's ``summary.json``: the best lap on one
+    track; on a set, the median pace over the tracks it trained on (a track without a lap counting as infinitely
+    slow, so that more than half of them without a lap is no pace at all).
+
+    Args:
+        summary: the run's evaluation summary.
+    """
+    from racekit.run.set_selection import lap_pace
+    from racekit.run.track_sets import median_ratio
+
+    tracks = summary.get("tracks")
+    if tracks:
+        trained = [t for t in tracks if t["trained"]] or tracks
+        pace = median_ratio([lap_pace(t["lap_time_s"], t["t_ref_s"], t["track_length_m"]) for t in trained])
+        return objective_value(sum(t["completion"] for t in trained) / len(trained), pace)
+    lap = summary["lap_time_s"]
+    return objective_value(summary["completion"], None if not lap else lap["best"])
 
 
 @dataclass(frozen=True)
@@ -262,6 +288,7 @@ def make_objective(options: TuneOptions) -> Any:
 
     from racekit.run.evaluation import lap_env, model_policy, run_episodes
     from racekit.run.runner import train
+    from racekit.run.set_selection import drive_selection, selection_tracks
 
     tune_dir = options.tune_dir
 
@@ -274,11 +301,19 @@ def make_objective(options: TuneOptions) -> Any:
         spec = load_spec(overrides)  # a value the space allows but the config does not: exit 2, naming the key
         _write_run_config(trial_dir, overrides)
         print(f"racekit tune: trial {trial.number}: {' '.join(f'{k}={_format(v)}' for k, v in params.items())}")
-        env = lap_env(spec)
+        # A stage's value: one lap from rest, or on a set one on each of its selection tracks (the runner's own,
+        # solved before training: read from the cache here).
+        on_set = selection_tracks(spec) if spec.track_set.enabled else None
+        env = lap_env(spec) if on_set is None else None
 
         def report_stage(stage: int, model: Any) -> None:
-            record = run_episodes(spec, model_policy(model, spec.eval.deterministic), 1, env=env)[0]
-            value = objective_value(record["completion"], record["lap_time_s"])
+            policy = model_policy(model, spec.eval.deterministic)
+            if on_set is not None:
+                record = drive_selection(on_set, policy)
+                value = objective_value(record["completion"], record["pace"])
+            else:
+                record = run_episodes(spec, policy, 1, env=env)[0]
+                value = objective_value(record["completion"], record["lap_time_s"])
             trial.report(value, stage)
             # After the last stage the run is trained: let it finish its evaluation rather than prune it.
             if stage < len(spec.curriculum.stages) - 1 and trial.should_prune():
@@ -307,7 +342,7 @@ def make_objective(options: TuneOptions) -> Any:
         trial.set_user_attr("completion", summary["completion"])
         trial.set_user_attr("best_lap_s", best)
         trial.set_user_attr("run_dir", str(trial_dir))
-        return objective_value(summary["completion"], best)
+        return trial_value(dict(summary))
 
     return objective
 

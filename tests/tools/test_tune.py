@@ -17,7 +17,7 @@ import pytest
 
 from racekit.core.errors import ConfigError
 from racekit.tools.cli import main
-from racekit.tools.tune import NO_LAP_S, objective_value, parse_args
+from racekit.tools.tune import NO_LAP_S, objective_value, parse_args, trial_value
 from tests.conftest import SMALL_SAC, run_racekit
 
 SPACE = ["tune.space.reward.steer.beta=uniform(0.1,0.5)", "tune.space.algo.learning_rate=loguniform(1e-4,1e-3)"]
@@ -34,6 +34,28 @@ def test_objective_orders_like_lap_selection() -> None:
     # No lap: worse than any lap, better the more of the lap was driven.
     assert objective_value(0.9, None) == pytest.approx(1.1 * NO_LAP_S)
     assert objective_value(0.0, None) > objective_value(0.5, None) > objective_value(1.0, 9_999.0)
+
+
+def _track(name: str, lap_s: float | None, t_ref_s: float | None, trained: bool = True) -> dict[str, object]:
+    completion = 1.0 if lap_s else 0.25
+    return {"name": name, "trained": trained, "completion": completion, "lap_time_s": lap_s, "t_ref_s": t_ref_s,
+            "track_length_m": 1000.0}  # fmt: skip
+
+
+def test_a_set_trial_is_valued_by_its_median_pace_over_the_trained_tracks() -> None:
+    # Laps of 60 s over T_ref 50 s (1.2), 33 over 30 (1.1), one track without a lap (the slowest), and an unseen
+    # track (never ranked, however fast): the median of 1.1, 1.2 and infinity.
+    tracks = [_track("a", 60.0, 50.0), _track("b", None, 40.0), _track("c", 33.0, 30.0), _track("d", 1.0, 30.0, False)]
+    summary = {"completion": 0.8, "lap_time_s": None, "tracks": tracks}
+    assert trial_value(summary) == pytest.approx(1.2)
+    # Where the backend has no limit, lap over length (s/m) ranks them instead.
+    no_limit = [_track("a", 60.0, None), _track("c", 90.0, None)]
+    assert trial_value({**summary, "tracks": no_limit}) == pytest.approx(0.075)
+    # Two of three trained tracks without a lap: no pace; the mean completion (1 + 0.25 + 0.25) / 3 decides.
+    lapless = [_track("a", 60.0, 50.0), _track("b", None, 40.0), _track("c", None, 30.0)]
+    assert trial_value({**summary, "tracks": lapless}) == pytest.approx(NO_LAP_S * (2.0 - 0.5))
+    # One track: its best lap, as before.
+    assert trial_value({"completion": 1.0, "lap_time_s": {"best": 54.2, "mean": 55.0}}) == 54.2
 
 
 def test_bad_tune_arguments_name_the_key() -> None:
@@ -104,6 +126,21 @@ def test_study_continues_when_the_command_runs_again(tmp_path: Path, capsys: pyt
     # Another space in the same folder is refused rather than mixed in.
     assert main(["tune", f"tune.dir={tune_dir}", "tune.space.algo.gamma=uniform(0.9,0.99)", *QUICK]) == 2
     assert "another search space" in capsys.readouterr().err
+
+
+def test_a_study_on_a_track_set_ranks_trials_across_its_tracks(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    tune_dir = tmp_path / "tune"
+    args = ["tune", f"tune.dir={tune_dir}", *SPACE, "tune.pruner=none", "tune.n_trials=1", *QUICK,
+            "track=[oval,generated]", "eval.select_tracks=2"]  # fmt: skip
+    assert main(args) == 0, capsys.readouterr().err[-3000:]
+    (trial,) = _study(tune_dir).trials
+    summary = json.loads((tune_dir / "trial_0" / "eval" / "summary.json").read_text())
+    # The set's evaluation, every trained track of it, gave the value: not one track's lap in seconds.
+    assert [t["name"] for t in summary["tracks"]] == ["oval", "generated"]
+    assert trial.value == pytest.approx(trial_value(summary))
+    assert sorted(trial.intermediate_values) == [0, 1]  # a value per stage, from laps on both tracks
 
 
 @pytest.mark.slow
