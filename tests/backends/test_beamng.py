@@ -6,7 +6,9 @@ code 2, never a hang. The simulator itself is driven only by tests/backends/test
 
 from __future__ import annotations
 
+import io
 import json
+import logging
 import math
 import os
 import re
@@ -24,7 +26,7 @@ import pytest
 
 from racekit.backends import BACKENDS
 from racekit.backends.beamng.backend import whole_steps
-from racekit.backends.beamng.connection import BeamNGError, explain
+from racekit.backends.beamng.connection import BeamNGError, explain, import_beamngpy
 from racekit.backends.beamng.geometry import MODEL_FORWARD, road_nodes, rotate, yaw_quaternion
 from racekit.backends.beamng.mapping import gear, inputs, reading
 from racekit.backends.beamng.params import BeamNGParams
@@ -361,6 +363,30 @@ def test_a_protocol_mismatch_says_what_to_install(bngpy: ModuleType) -> None:
 
 
 @pytest.mark.slow
+def test_beamngpy_keeps_its_debug_records_out_of_racekits_log_and_passes_info_on(bngpy: ModuleType) -> None:
+    # A root handler without a level, as Hydra's console and job log are; beamngpy's object loggers are at DEBUG.
+    stream = io.StringIO()
+    handler, top = logging.StreamHandler(stream), logging.getLogger("beamngpy")
+    saved = (top.propagate, list(top.handlers))
+    logging.getLogger().addHandler(handler)
+    try:
+        bngpy.BeamNGpy("localhost", _free_port())  # sets its logger to DEBUG; connects only on open()
+        chatty = logging.getLogger("beamngpy.BeamNGpy")
+        assert chatty.getEffectiveLevel() == logging.DEBUG
+        chatty.debug("raw beamngpy: socket chatter")
+        assert "raw beamngpy: socket chatter" in stream.getvalue()  # what reached the console before
+        import_beamngpy()
+        chatty.debug("quieted: socket chatter")
+        chatty.info("quieted: Opening BeamNGpy instance")
+        chatty.warning("quieted: a warning")
+    finally:
+        logging.getLogger().removeHandler(handler)
+        top.propagate, top.handlers[:] = saved[0], saved[1]
+    out = stream.getvalue()
+    assert "quieted: socket chatter" not in out
+    assert "quieted: Opening BeamNGpy instance" in out and "quieted: a warning" in out
+
+
 def test_racekit_train_on_an_unreachable_beamng_exits_2_in_time(bngpy: ModuleType, tmp_path: Path) -> None:
     port = _free_port()
     start = time.monotonic()

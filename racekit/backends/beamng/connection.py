@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import logging
 import os
 import socket
 from collections.abc import Callable, Iterator
@@ -32,11 +33,37 @@ class BeamNGError(RacekitError):
     a model or level the install lacks, a call that timed out. The CLI exits with code 2."""
 
 
+class _InfoToRoot(logging.Handler):
+    """Hands beamngpy's records from INFO up to the root logger's handlers (Hydra's console and its job log)."""
+
+    def __init__(self) -> None:
+        super().__init__(level=logging.INFO)
+
+    def emit(self, record: logging.LogRecord) -> None:
+        for handler in logging.getLogger().handlers:
+            if record.levelno >= handler.level:
+                handler.handle(record)
+
+
+def quiet_beamngpy_logging() -> None:
+    """Keep beamngpy's DEBUG records out of racekit's console and log file, and its INFO and above in them.
+
+    beamngpy sets its module and object loggers to DEBUG and leaves the filtering to the root's handlers, which
+    have no level under Hydra: every socket message of a run would reach the console. Its records stop at the
+    ``beamngpy`` logger instead, whose one handler passes INFO and above on to the root's.
+    """
+    top = logging.getLogger("beamngpy")
+    if not any(isinstance(h, _InfoToRoot) for h in top.handlers):
+        top.addHandler(_InfoToRoot())
+    top.propagate = False
+
+
 def import_beamngpy() -> ModuleType:
     """beamngpy, or a :class:`BeamNGError` saying how to install it."""
     try:
         module = importlib.import_module("beamngpy")
         importlib.import_module("beamngpy.sensors")  # the scenario's sensors, as an attribute of the module
+        quiet_beamngpy_logging()
         return module
     except ImportError as exc:
         raise BeamNGError(
