@@ -34,8 +34,9 @@ def _draw_track(ax: Any, track: Track) -> None:
 
 
 def _speed_points(records: list[dict[str, Any]]) -> np.ndarray:
-    """(n, 11) trajectory rows of every episode (``TRAJECTORY_FIELDS``), float."""
-    return np.array([row for r in records for row in r["trajectory"]], dtype=float).reshape(-1, 11)
+    """(n, k) trajectory rows of every episode (``TRAJECTORY_FIELDS``, however many), float; (0, 0) for none."""
+    rows = [row for r in records for row in r["trajectory"]]
+    return np.array(rows, dtype=float) if rows else np.empty((0, 0))
 
 
 def plot_path(
