@@ -493,6 +493,15 @@ class Simple2DBackend:
             xy = np.stack([np.atleast_1d(st.x[index]), np.atleast_1d(st.y[index])], axis=1)
             self._wall_seg[index] = self._geometry.project(xy).index
 
+    def settle(self, index: np.ndarray, vy: np.ndarray, yaw_rate: np.ndarray, steer: np.ndarray) -> None:
+        """Give cars ``index``, just placed, the rest of a cornering car's motion: lateral velocity (body frame),
+        m/s, yaw rate, rad/s, and road-wheel angle, rad (clipped to the lock; a plan start from the ``T_ref``
+        solution, ``random_start.settled``)."""
+        st = self.state
+        lock = self.vehicle.max_steer_rad
+        st.vy[index], st.yaw_rate[index] = vy, yaw_rate
+        st.steer[index] = np.clip(steer, -lock, lock)
+
     def advance(self, controls: Controls, duration: float) -> None:
         n_sub = max(1, round(duration / self.params.dt))
         cmd = controls.packed

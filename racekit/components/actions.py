@@ -47,6 +47,10 @@ class ActionMap:
     def reset(self, index: np.ndarray) -> None:
         """Forget per-car state for cars ``index`` (a new episode)."""
 
+    def settle(self, index: np.ndarray, steering: np.ndarray) -> None:
+        """Cars ``index`` start their episodes with the wheels at ``steering`` (share of full lock; a settled plan
+        start): a map that remembers its last steering starts from there, not from straight ahead."""
+
     def set_baseline(self, controller: BaselineController) -> None:
         """The controller whose command this map corrects (the env calls this where :attr:`needs_baseline`)."""
         raise NotImplementedError(f"{type(self).__name__} takes no baseline controller")
@@ -111,6 +115,9 @@ class ThrottleSteerRate(ActionMap):
     def reset(self, index: np.ndarray) -> None:
         self.steering[index] = 0.0
 
+    def settle(self, index: np.ndarray, steering: np.ndarray) -> None:
+        self.steering[index] = steering
+
     def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
         a = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
         # One compiled call (rows: throttle, brake, steer, rate, steering); numpy's dozen small operations cost
@@ -168,6 +175,9 @@ class ThrottleSteer(ActionMap):
     def reset(self, index: np.ndarray) -> None:
         self.previous[index] = 0.0
 
+    def settle(self, index: np.ndarray, steering: np.ndarray) -> None:
+        self.previous[index] = steering
+
     def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
         a = _unit(np.asarray(actions, dtype=np.float64).reshape(self.n, 2))
         throttle, brake = _pedals(a[:, 0])
@@ -218,6 +228,9 @@ class ThrottleGrip(ActionMap):
 
     def reset(self, index: np.ndarray) -> None:
         self.previous[index] = 0.0
+
+    def settle(self, index: np.ndarray, steering: np.ndarray) -> None:
+        self.previous[index] = steering
 
     def controls(self, actions: np.ndarray) -> tuple[Controls, np.ndarray]:
         assert self.state is not None, "bind() the action space to the backend's state first"
@@ -282,6 +295,9 @@ class ThrottleSteerResidual(ActionMap):
         self.previous[index] = 0.0
         if self.baseline is not None:
             self.baseline.reset(np.asarray(index))
+
+    def settle(self, index: np.ndarray, steering: np.ndarray) -> None:
+        self.previous[index] = steering
 
     def refresh(self, rows: np.ndarray) -> None:
         """Measure the baseline's command for cars ``rows`` as they stand now."""

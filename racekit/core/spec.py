@@ -84,6 +84,10 @@ class RandomStart(Section):
             not used). The agent meets limit speeds from its first steps. The runner hands the env the plan.
         plan_speed: the share of the plan's speed a plan start gets: a number, or ``[low, high]`` drawn per episode.
         standing_share: the share of episodes that start as evaluation laps do: at the start line, centred, at rest.
+        settled: a plan start also takes the plan's lateral velocity, yaw rate and road-wheel angle there (scaled
+            with the speed, the path's curvature kept), so a car placed in a bend is already cornering instead of
+            sliding straight on with its wheels straight; needs a plan from the ``T_ref`` solution and a backend
+            that can set them (simple2d). Off: at rest but for the forward speed.
     """
 
     enabled: bool = True
@@ -95,6 +99,7 @@ class RandomStart(Section):
     from_plan: bool = False
     plan_speed: float | tuple[float, float] = 1.0
     standing_share: float = Field(0.0, ge=0.0, le=1.0)
+    settled: bool = False
 
     @model_validator(mode="after")
     def _speeds(self) -> RandomStart:

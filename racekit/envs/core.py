@@ -222,6 +222,9 @@ class RaceCore:
         self.start_plans: list[StartPlan | None] = [None] * self.atlas.size
         self._plans_asked = [False] * self.atlas.size
         self._warned_no_plan = False
+        self._warned_unsettled = False
+        # Settled plan starts placed by this reset, applied once every car is placed: (cars, vy, yaw rate, steer).
+        self._settling: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         #: ``(N,)`` int64 each car's track (an index into :attr:`tracks`), drawn at each episode start.
         self.track_index = np.zeros(n, dtype=np.int64)
         self._pinned: np.ndarray | None = None  # tracks given to reset(tracks=...) for the cars placed next
@@ -465,7 +468,28 @@ class RaceCore:
             rows = np.concatenate([rows for _, rows in groups])
             x, y, yaw, speed, seg0 = (np.concatenate(parts) for parts in zip(*starts, strict=True))
         self._finish_place(rows, x, y, yaw, speed, seg0)
+        self._settle()
         self._sort_by_track()
+
+    def _settle(self) -> None:
+        """Give the settled plan starts of this reset the plan's lateral velocity, yaw rate and steering."""
+        pending, self._settling = self._settling, []
+        if not pending:
+            return
+        settle = getattr(self.backend, "settle", None)
+        if settle is None:
+            if not self._warned_unsettled:
+                warnings.warn(
+                    f"curriculum.random_start.settled: backend={self.spec.backend.type} cannot set a car's yaw rate "
+                    "and steering at a reset; plan starts begin with only their forward speed",
+                    stacklevel=3,
+                )
+                self._warned_unsettled = True
+            return
+        lock = self.vehicle.max_steer_rad
+        for rows, vy, yaw_rate, steer in pending:
+            settle(rows, vy, yaw_rate, steer)
+            self.action_map.settle(rows, np.clip(steer / lock, -1.0, 1.0))
 
     def _sort_by_track(self) -> None:
         """The compiled step evaluates a set's cars track by track (its tables stay in the cache meanwhile)."""
@@ -474,7 +498,7 @@ class RaceCore:
 
     def _start_on(self, k: int, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Starts of cars ``idx`` on track ``k``: (x, y, yaw, speed, segment), the segment a row of the atlas."""
-        track, rs, count = self.tracks[k], self.random_start, idx.size
+        track, rs = self.tracks[k], self.random_start
         if rs.enabled and rs.from_plan and not self._plans_asked[k]:
             # A core built by hand (gymnasium.make, a notebook) starts where racekit train's would: the limit's plan
             # (solved once per track and car, then cached), each track's on that track alone.
@@ -489,7 +513,7 @@ class RaceCore:
             )
             self._warned_no_plan = True
         if plan is not None:
-            x, y, yaw, speed, seg0 = self._start_on_plan(track, count, plan, rs)
+            x, y, yaw, speed, seg0 = self._start_on_plan(track, idx, plan, rs)
         else:
             x, y, yaw, speed, seg0 = self._start_on_line(track.frame_at, track.length, idx, rs)
         return x, y, yaw, speed, seg0 + self.atlas.base[k]  # the track's segment as the atlas's row
@@ -570,14 +594,24 @@ class RaceCore:
         self._update_grade(idx)
 
     def _start_on_plan(
-        self, track: Track, k: int, plan: StartPlan, rs: RandomStart
+        self, track: Track, idx: np.ndarray, plan: StartPlan, rs: RandomStart
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``k`` starts at plan points drawn uniformly, jittered by ``lateral_m`` and ``heading_deg``, at a share of
-        the plan's speed; ``standing_share`` of them at the start line at rest instead (``track``'s coordinates)."""
+        """Starts of cars ``idx`` at plan points drawn uniformly, jittered by ``lateral_m`` and ``heading_deg``, at a
+        share of the plan's speed; ``standing_share`` of them at the start line at rest instead (``track``'s
+        coordinates). Settled starts (``rs.settled``) are queued for :meth:`_settle`: their speed is the plan's
+        forward speed, the rest of its motion follows once the cars are placed."""
+        k = idx.size
         j = self.rng.integers(0, len(plan), k)
         x, y, yaw, seg0 = plan.x[j].copy(), plan.y[j].copy(), plan.yaw[j].copy(), plan.segment[j].copy()
         low, high = rs.plan_speed_range
-        speed = plan.speed[j] * (self.rng.uniform(low, high, k) if high > low else low)
+        share = self.rng.uniform(low, high, k) if high > low else np.full(k, low)
+        speed = plan.speed[j] * share
+        settled = rs.settled and plan.has_motion
+        if settled:
+            assert plan.vy is not None and plan.yaw_rate is not None and plan.steer is not None
+            # The same path at another speed: velocities and yaw rate scale with it, the wheels' angle stays.
+            vy, yaw_rate, steer = plan.vy[j] * share, plan.yaw_rate[j] * share, plan.steer[j].copy()
+            speed = np.sqrt(np.maximum(speed**2 - vy**2, 0.0))  # forward; the speed over ground stays the plan's
         if rs.lateral_m > 0.0:
             shift = self.rng.uniform(-rs.lateral_m, rs.lateral_m, k)
             x, y = x - shift * np.sin(yaw), y + shift * np.cos(yaw)
@@ -589,6 +623,10 @@ class RaceCore:
                 points, heading, _, _, seg_start = track.frame_at(np.zeros(int(np.count_nonzero(standing))))
                 x[standing], y[standing], yaw[standing] = points[:, 0], points[:, 1], heading
                 seg0[standing], speed[standing] = seg_start, 0.0
+                if settled:
+                    vy[standing], yaw_rate[standing], steer[standing] = 0.0, 0.0, 0.0
+        if settled:
+            self._settling.append((idx.copy(), vy, yaw_rate, steer))
         return x, y, yaw, speed, seg0
 
     def _update_grade(self, idx: np.ndarray | slice) -> None:

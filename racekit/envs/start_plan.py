@@ -24,13 +24,17 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class StartPlan:
-    """Poses and speeds along a lap, one per plan point.
+    """Poses and speeds along a lap, one per plan point, and where the plan is a dynamic solution the rest of the
+    car's motion there (``random_start.settled`` starts a car in it).
 
     Args:
         x, y: ``(K,)`` positions, m.
-        yaw: ``(K,)`` headings, rad.
-        speed: ``(K,)`` speeds, m/s.
+        yaw: ``(K,)`` body headings, rad.
+        speed: ``(K,)`` speeds over ground, m/s.
         segment: ``(K,)`` the track's centre-line segment of each point (the projection's hint at a reset).
+        vy: ``(K,)`` lateral velocities in the body frame, m/s (None: not known).
+        yaw_rate: ``(K,)`` yaw rates, rad/s (None: not known).
+        steer: ``(K,)`` road-wheel angles, rad (None: not known).
     """
 
     x: np.ndarray
@@ -38,10 +42,19 @@ class StartPlan:
     yaw: np.ndarray
     speed: np.ndarray
     segment: np.ndarray
+    vy: np.ndarray | None = None
+    yaw_rate: np.ndarray | None = None
+    steer: np.ndarray | None = None
 
     @classmethod
     def from_line(
-        cls, track: Track, x: np.ndarray, y: np.ndarray, speed: np.ndarray, yaw: np.ndarray | None = None
+        cls,
+        track: Track,
+        x: np.ndarray,
+        y: np.ndarray,
+        speed: np.ndarray,
+        yaw: np.ndarray | None = None,
+        motion: dict[str, np.ndarray] | None = None,
     ) -> StartPlan:
         """A plan from a closed line's points and speeds; ``yaw`` defaults to the line's own direction.
 
@@ -49,13 +62,27 @@ class StartPlan:
             track: the track the line lies on.
             x, y, speed: ``(K,)`` the line.
             yaw: ``(K,)`` headings, rad; None: the direction from each point's neighbours.
+            motion: ``vy``, ``yaw_rate`` and ``steer`` at each point (``(K,)`` each), where the line is a
+                dynamic solution; None: only poses and speeds.
         """
         x, y, speed = (np.asarray(a, dtype=np.float64) for a in (x, y, speed))
         if yaw is None:
             # Central differences on the closed line.
             yaw = np.arctan2(np.roll(y, -1) - np.roll(y, 1), np.roll(x, -1) - np.roll(x, 1))
         segment = track.project(np.stack([x, y], axis=1)).index
-        return cls(x, y, np.asarray(yaw, dtype=np.float64), np.maximum(speed, 0.0), np.asarray(segment))
+        extra: dict[str, np.ndarray] = {}
+        if motion is not None:
+            extra = {k: np.asarray(motion[k], dtype=np.float64) for k in ("vy", "yaw_rate", "steer")}
+            if any(v.shape != x.shape for v in extra.values()):
+                raise ValueError(
+                    f"the plan's motion has {[v.shape for v in extra.values()]} points, its line {x.shape}"
+                )
+        return cls(x, y, np.asarray(yaw, dtype=np.float64), np.maximum(speed, 0.0), np.asarray(segment), **extra)
+
+    @property
+    def has_motion(self) -> bool:
+        """The plan knows each point's lateral velocity, yaw rate and steering (a settled start can use it)."""
+        return self.vy is not None and self.yaw_rate is not None and self.steer is not None
 
     def __len__(self) -> int:
         return int(self.x.shape[0])

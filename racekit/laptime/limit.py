@@ -525,9 +525,15 @@ def training_start_plan(spec: ExperimentSpec, track: Track) -> StartPlan | None:
         return None
     line = entry["line"]
     yaw = line.get("yaw")
+    solution = line.get("solution")
+    # The T_ref solution's own motion at each point: a settled start (random_start.settled) begins in it.
+    motion = None
+    if solution is not None and len(solution["r"]) == len(line["x"]):
+        motion = {"vy": np.asarray(solution["vy"]), "yaw_rate": np.asarray(solution["r"]),
+                  "steer": np.asarray(solution["delta"])}  # fmt: skip
     return StartPlan.from_line(
         track, np.asarray(line["x"]), np.asarray(line["y"]), np.asarray(line["speed"]),
-        None if yaw is None else np.asarray(yaw),
+        None if yaw is None else np.asarray(yaw), motion,
     )  # fmt: skip
 
 

@@ -9,6 +9,7 @@ random_start:
   from_plan: true
   plan_speed: [0.7, 1.0]
   standing_share: 0.1
+  settled: false  # true: also the plan's yaw rate, lateral velocity and steering (not yet measured in training)
   lateral_m: 0.5
   heading_deg: 3.0
   speed_mps: 0.0
