@@ -607,6 +607,13 @@ class RaceCore:
         share = self.rng.uniform(low, high, k) if high > low else np.full(k, low)
         speed = plan.speed[j] * share
         settled = rs.settled and plan.has_motion
+        if rs.settled and not settled and not self._warned_unsettled:
+            warnings.warn(
+                "curriculum.random_start.settled: this plan has only poses and speeds (not the T_ref solution, e.g. "
+                "an estimated limit); plan starts begin with their forward speed only",
+                stacklevel=4,
+            )
+            self._warned_unsettled = True
         if settled:
             assert plan.vy is not None and plan.yaw_rate is not None and plan.steer is not None
             # The same path at another speed: velocities and yaw rate scale with it, the wheels' angle stays.

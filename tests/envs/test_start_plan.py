@@ -159,6 +159,17 @@ def test_settled_plan_starts_begin_in_the_plans_motion_and_standing_ones_at_rest
     np.testing.assert_allclose(core.backend.state.steer, 0.0)
 
 
+def test_settled_starts_on_a_plan_of_poses_only_warn_once_and_start_unsettled() -> None:
+    core = RaceCore(load_spec(SETTLED), n=8, seed=0)
+    core.set_start_plan(_plan(core))  # a line and speeds, no motion
+    with pytest.warns(UserWarning, match="settled: this plan has only poses and speeds"):
+        core.reset()
+    np.testing.assert_allclose(core.backend.state.yaw_rate, 0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        core.reset()
+
+
 def _wide_after(settled: bool, seconds: float) -> np.ndarray:
     """Cars started in the oval's bends at the plan's speed, holding the plan's steering and pedals there: how far
     each is from the plan's line after ``seconds``, m."""
