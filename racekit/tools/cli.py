@@ -63,7 +63,8 @@ commands:
                                    model=best|final|stage_K|stages, zoom=S0:S1, gif=true)
   report DIR                       tables and figures over a run or a multirun (per member, per stage, per car)
   tune [tune.KEY=...] [OVERRIDES]  an Optuna study over reward weights and hyperparameters (resumable)
-  optimal [OVERRIDES...]           the physical limit of a car on a track (track=, vehicle=, ds=, out=, max_iter=)
+  optimal [OVERRIDES...]           the physical limit of a car on a track (track=, vehicle=, ds=, out=, max_iter=,
+                                   check_mesh=false; a set, track_set= or track=[a,b]: every track, jobs=N at once)
   evaluate controller=baseline [OVERRIDES...]  drive the optimal line with a tracking controller
   list [GROUP]                     every config option and registered component, with its source
   bench [track=NAME] [quick=true]  simulator and training throughput, beside references measured in the same run
@@ -621,9 +622,18 @@ def _number(options: dict[str, str], key: str, kind: type) -> Any:
         raise ConfigError(f"{key}={options[key]}: not a number") from None
 
 
+def _flag(options: dict[str, str], key: str, default: bool = True) -> bool:
+    if key not in options:
+        return default
+    value = options[key].lower()
+    if value not in ("true", "false"):
+        raise ConfigError(f"{key}={options[key]}: must be true or false")
+    return value == "true"
+
+
 def optimal_command(args: list[str]) -> int:
     show, args = _compose_flags("optimal", args)
-    options, overrides = _split_options(args, ("ds", "out", "max_iter", "margin", "cache"))
+    options, overrides = _split_options(args, ("ds", "out", "max_iter", "margin", "cache", "check_mesh", "jobs"))
     if show:
         return _show("optimal", show, [overrides])
 
@@ -634,15 +644,19 @@ def optimal_command(args: list[str]) -> int:
 
     if options.get("out"):
         writable_folder("out", options["out"])  # before the solve's minutes
-    spec = load_spec(overrides)
-    track = build_track(spec)
-    ds, margin, max_iter = (
+    ds, margin, max_iter, jobs = (
         _number(options, "ds", float),
         _number(options, "margin", float),
         _number(options, "max_iter", int),
+        _number(options, "jobs", int),
     )
     if ds is not None and ds <= 0:
         raise ConfigError(f"ds={ds}: the grid step must be > 0")
+    if jobs is not None and jobs < 1:
+        raise ConfigError(f"jobs={jobs}: solves side by side, must be >= 1")
+    flags = {k: _flag(options, k) for k in ("cache", "check_mesh")}
+    spec = load_spec(overrides)
+    track = build_track(spec)
     envelope = None
     if spec.backend.type != "simple2d":
         if spec.backend.type != "pybullet":
@@ -651,11 +665,23 @@ def optimal_command(args: list[str]) -> int:
             )
         print("pybullet: estimated limit from a g-g envelope identified in pybullet runs (T_qss and T_pm only)")
         envelope = estimated_envelope(spec.vehicle, spec.backend.type, spec.backend.params)
-    entry = solve_limit(
-        track, spec.vehicle, ds=ds, margin_m=margin, max_iter=max_iter or 3000,
-        use_cache=options.get("cache", "true").lower() != "false", envelope=envelope,
-    )  # fmt: skip
     suffix = "_pybullet_estimated" if envelope is not None else ""
+    if spec.track_set.enabled:  # every member's limit, jobs at a time (racekit/laptime/set_limits.py)
+        from racekit.laptime.set_limits import SolveOptions, format_set, solve_set
+
+        where = spec.track_set.name or "set"
+        out = Path(options.get("out") or Path("outputs") / "optimal" / f"{where}_{spec.vehicle.name}{suffix}")
+        settings = SolveOptions(ds, margin, max_iter or 3000, flags["cache"], flags["check_mesh"], envelope)
+        members = spec.per_track()
+        print(f"racekit optimal: {len(members)} tracks of {where}, {jobs or 1} at a time", flush=True)
+        results = solve_set(members, settings, out, jobs or 1, echo=lambda line: print(line, flush=True))
+        print(format_set(results))
+        print(f"written: {out / 'limits.csv'}, and each track's limit.json, line.csv, line.png in {out}/<track>/")
+        return 0
+    entry = solve_limit(
+        track, spec.vehicle, ds=ds, margin_m=margin, check_mesh=flags["check_mesh"], max_iter=max_iter or 3000,
+        use_cache=flags["cache"], envelope=envelope,
+    )  # fmt: skip
     out = Path(options.get("out") or Path("outputs") / "optimal" / f"{track.name}_{spec.vehicle.name}{suffix}")
     write_outputs(entry, track, out)
     print(format_entry(entry))

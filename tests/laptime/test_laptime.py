@@ -158,6 +158,33 @@ def test_optimal_command_writes_json_csv_and_figure(racekit_cli, tmp_path, limit
     assert "ds=abc" in capsys.readouterr().err
 
 
+def test_optimal_on_a_set_solves_every_track_side_by_side_and_a_run_reads_them_cached(
+    racekit_cli, tmp_path, limit_cache, capsys
+):
+    from racekit.laptime.limit import cached_limit
+
+    out = tmp_path / "set"
+    env = {"RACEKIT_CACHE": str(limit_cache)}
+    args = ("optimal", "track=[oval,generated]", "check_mesh=false", "jobs=2", f"out={out}")
+    result = racekit_cli(*args, cwd=tmp_path, env=env)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "2 tracks of set, 2 at a time" in result.stdout and "2/2" in result.stdout
+    with open(out / "limits.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r["track"] for r in rows] == ["oval", "generated"]  # the set's order, whichever finished first
+    for row, (name, alone) in zip(rows, load_spec(["track=[oval,generated]"]).per_track(), strict=True):
+        # What an evaluation (and a training start) of that track reads from the cache: the same limit.
+        entry = cached_limit(build_track(alone), alone.vehicle)
+        assert entry is not None and float(row["t_ref_standing_s"]) == pytest.approx(entry["t_ref_standing_s"])
+        assert json.loads((out / name / "limit.json").read_text())["track"] == entry["track"]
+        assert (out / name / "line.csv").exists()
+    again = racekit_cli(*args, cwd=tmp_path, env=env)
+    assert again.returncode == 0 and again.stdout.count("(cached)") == 2
+    for bad, said in (("jobs=0", "jobs=0: solves side by side"), ("check_mesh=maybe", "must be true or false")):
+        assert main(["optimal", "track=[oval,generated]", bad]) == 2
+        assert said in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_baseline_driver_writes_an_evaluation_summary(racekit_cli, tmp_path, limit_cache):
     out = tmp_path / "base"
