@@ -5,7 +5,8 @@
 # (budget.wall_s decides). Each selection drives one lap on each of 4 training circuits (eval.select_tracks) and
 # keeps the model with the best median ratio; the evaluation at the end drives every training circuit.
 # Evaluate it on the unseen circuits: racekit evaluate RUN_DIR track_set=tum_test (docs/multitrack.md). The first
-# run solves each circuit's limit (minutes each, cached): the plan starts and T_ref need it.
+# run solves each circuit's limit (minutes each, cached): the plan starts and T_ref need it. Solve them beforehand,
+# two at a time: racekit optimal track_set=tum_train check_mesh=false jobs=2.
 defaults:
   - racing_batched
   - override /track_set: tum_train
