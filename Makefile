@@ -20,10 +20,11 @@ train: setup
 
 # JOBS=2 (the default and CI's, a 2-core machine): two pytest-xdist workers; JOBS=auto: one per core; JOBS=0: one
 # process. loadgroup keeps the tests that share one trained run or one module's costly fixture
-# (@pytest.mark.xdist_group) on one worker, so it is built once.
+# (@pytest.mark.xdist_group) on one worker, so it is built once. --durations: the slowest tests, where CI's
+# 10-minute aim is won or lost.
 JOBS ?= 2
 test: setup
-	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup $(ARGS)
+	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup --durations=15 $(ARGS)
 
 lint: setup
 	$(BIN)/ruff check racekit tests plugins benchmarks
