@@ -35,6 +35,8 @@ class StartPlan:
         vy: ``(K,)`` lateral velocities in the body frame, m/s (None: not known).
         yaw_rate: ``(K,)`` yaw rates, rad/s (None: not known).
         steer: ``(K,)`` road-wheel angles, rad (None: not known).
+        edge_left, edge_right: ``(K,)`` each point's distance to the road's left and right edge, m: how far a start
+            may be shifted sideways and stay on the road (None: not known; starts are then shifted unclipped).
     """
 
     x: np.ndarray
@@ -45,6 +47,8 @@ class StartPlan:
     vy: np.ndarray | None = None
     yaw_rate: np.ndarray | None = None
     steer: np.ndarray | None = None
+    edge_left: np.ndarray | None = None
+    edge_right: np.ndarray | None = None
 
     @classmethod
     def from_line(
@@ -69,15 +73,18 @@ class StartPlan:
         if yaw is None:
             # Central differences on the closed line.
             yaw = np.arctan2(np.roll(y, -1) - np.roll(y, 1), np.roll(x, -1) - np.roll(x, 1))
-        segment = track.project(np.stack([x, y], axis=1)).index
-        extra: dict[str, np.ndarray] = {}
+        where = track.project(np.stack([x, y], axis=1))
+        _, _, w_left, w_right, _ = track.frame_at(where.s)
+        # The road on either side of each point (d is the offset from the centre line, left positive).
+        extra: dict[str, np.ndarray] = {"edge_left": w_left - where.d, "edge_right": w_right + where.d}
         if motion is not None:
-            extra = {k: np.asarray(motion[k], dtype=np.float64) for k in ("vy", "yaw_rate", "steer")}
-            if any(v.shape != x.shape for v in extra.values()):
-                raise ValueError(
-                    f"the plan's motion has {[v.shape for v in extra.values()]} points, its line {x.shape}"
-                )
-        return cls(x, y, np.asarray(yaw, dtype=np.float64), np.maximum(speed, 0.0), np.asarray(segment), **extra)
+            moving = {k: np.asarray(motion[k], dtype=np.float64) for k in ("vy", "yaw_rate", "steer")}
+            if any(v.shape != x.shape for v in moving.values()):
+                shapes = [v.shape for v in moving.values()]
+                raise ValueError(f"the plan's motion has {shapes} points, its line {x.shape}")
+            extra.update(moving)
+        yaw = np.asarray(yaw, dtype=np.float64)
+        return cls(x, y, yaw, np.maximum(speed, 0.0), np.asarray(where.index), **extra)
 
     @property
     def has_motion(self) -> bool:

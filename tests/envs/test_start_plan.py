@@ -102,6 +102,30 @@ def test_an_env_made_by_gymnasium_asks_for_the_limits_plan_itself() -> None:
     assert gaps.min() < 1e-9
 
 
+def test_plan_starts_shifted_sideways_stay_on_the_road_where_the_plan_runs_at_its_edges() -> None:
+    # The oval's limit runs 0.24 m from the edges in and out of its bends: shifted up to 0.5 m unclipped, 5.8 % of
+    # the starts had the car's centre off the road before its first step.
+    spec = load_spec(["curriculum=racing", "curriculum.random_start.standing_share=0.0"])
+    assert spec.curriculum.random_start.lateral_m == 0.5
+    core = RaceCore(spec, n=2048, seed=0)
+    core.reset()
+    plan, st = core.start_plan, core.backend.state
+    assert plan is not None and plan.edge_left is not None and plan.edge_right is not None
+    assert core.snap is not None and core.snap.on_road.all()
+    # Each car's shift from its plan point, along the plan's left normal (its nearest point: the line's points are
+    # 2.5 m apart, the shifts at most 0.5 m).
+    j = _nearest(plan, st.x, st.y)
+    shift = -(st.x - plan.x[j]) * np.sin(plan.yaw[j]) + (st.y - plan.y[j]) * np.cos(plan.yaw[j])
+    half = 0.5 * core.vehicle.width_m
+    assert np.all(shift <= np.minimum(0.5, np.maximum(plan.edge_left[j] - half, 0.0)) + 1e-9)
+    assert np.all(-shift <= np.minimum(0.5, np.maximum(plan.edge_right[j] - half, 0.0)) + 1e-9)
+    # Still spread over the whole 0.5 m either way where the road leaves room.
+    assert shift.min() < -0.45 and shift.max() > 0.45
+    # Where the plan hugs an edge the car is shifted away from it only.
+    hugging = plan.edge_left[j] < half
+    assert hugging.sum() > 50 and np.all(shift[hugging] <= 1e-9)
+
+
 # -------------------------------------------------------------------------------- settled starts (the plan's motion)
 
 SETTLED = [*PLAN, "curriculum.random_start.settled=true"]
