@@ -621,10 +621,11 @@ class RaceCore:
             speed = np.sqrt(np.maximum(speed**2 - vy**2, 0.0))  # forward; the speed over ground stays the plan's
         if rs.lateral_m > 0.0:
             # Up to lateral_m either way, but never off the road: the plan runs at the edges in and out of every
-            # corner, where an unclipped shift put the car's centre off the road before its first step (7.6 % of
-            # the plan starts on Spielberg, 30.6 % on DeepRacer's re:Invent 2018 track). A side is clipped so that
-            # the whole car stays on the road, or not shifted towards at all where the plan is closer to it than
-            # half a car's width. Unclipped, the draw is rng.uniform(-lateral_m, lateral_m)'s, number for number.
+            # corner, where an unclipped shift put the car's centre off the road before its first step (7.3 % of
+            # the plan starts on Spielberg, 31 % on DeepRacer's re:Invent 2018 track: benchmarks/start_placement.py).
+            # A side is clipped so that the whole car stays on the road, or not shifted towards at all where the
+            # plan is closer to it than half a car's width. Unclipped, the draw is rng.uniform(-lateral_m,
+            # lateral_m)'s, number for number.
             room_left = room_right = np.full(k, rs.lateral_m)
             if plan.edge_left is not None and plan.edge_right is not None:
                 half = 0.5 * self.vehicle.width_m

@@ -103,7 +103,7 @@ def test_an_env_made_by_gymnasium_asks_for_the_limits_plan_itself() -> None:
 
 
 def test_plan_starts_shifted_sideways_stay_on_the_road_where_the_plan_runs_at_its_edges() -> None:
-    # The oval's limit runs 0.24 m from the edges in and out of its bends: shifted up to 0.5 m unclipped, 5.8 % of
+    # The oval's limit runs 0.24 m from the edges in and out of its bends: shifted up to 0.5 m unclipped, 6.4 % of
     # the starts had the car's centre off the road before its first step.
     spec = load_spec(["curriculum=racing", "curriculum.random_start.standing_share=0.0"])
     assert spec.curriculum.random_start.lateral_m == 0.5
