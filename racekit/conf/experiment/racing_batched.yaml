@@ -5,8 +5,9 @@
 # 300 s on the oval against SAC's 1.46, 1.08 after 840 s. The ablations: docs/results/learning/2026-12-17-batched.md.
 # reward=racing_smooth: racing's terms and a price on steering swings per metre. Without it the policy learned to
 # saw at the wheel between actions, +-15 deg at 160 km/h, scrubbing speed on every straight. With it: 1.069 on the
-# oval after 15M steps against 1.089 (3 seeds each), 1.197 on Spielberg after 20 minutes against 1.240; priced per
-# step instead, the cars learned to stall. docs/results/learning/2026-12-18-steering/.
+# oval after 15M steps against 1.089 (3 seeds each), 1.197 on Spielberg after 20 minutes against 1.240 and 1.068
+# after 2 hours against 1.123; priced per step instead, the cars learned to stall.
+# docs/results/learning/2026-12-18-steering/ and 2026-12-18-spielberg-smooth/.
 defaults:
   - racing
   - override /algo: ppo_racing
