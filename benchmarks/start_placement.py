@@ -6,7 +6,7 @@ limits are cached; N starts per track, default 4096). For each preset it draws N
 reset (the standing starts left out) and counts the cars whose centre is off the road before their first step;
 then the same plan points shifted by ``rng.uniform(-lateral_m, lateral_m)`` along the plan's normal, the rule
 before the shift was clipped to the road (2026-12-18), counted the same way. Results:
-``docs/results/learning/2026-12-18-starts.md``.
+``docs/results/learning/2026-12-18-starts/README.md``.
 """
 
 from __future__ import annotations
