@@ -368,6 +368,7 @@ def test_beamngpy_keeps_its_debug_records_out_of_racekits_log_and_passes_info_on
     stream = io.StringIO()
     handler, top = logging.StreamHandler(stream), logging.getLogger("beamngpy")
     saved = (top.propagate, list(top.handlers))
+    top.propagate, top.handlers[:] = True, []  # beamngpy as it comes (an earlier test may have quieted it)
     logging.getLogger().addHandler(handler)
     try:
         bngpy.BeamNGpy("localhost", _free_port())  # sets its logger to DEBUG; connects only on open()
