@@ -151,6 +151,16 @@ def test_racekit_s_own_arguments_are_checked_before_the_work(
     _exits_2(args, capsys, expected)
 
 
+def test_a_quoted_run_dir_is_checked_as_the_folder_hydra_uses(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Quoted, as racekit bench learning passes it: the check made a folder named "'" beside the real one.
+    (tmp_path / "file").write_text("a regular file")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.chdir(tmp_path)
+        _exits_2(["train", f"hydra.run.dir='{tmp_path / 'file' / 'run'}'"], capsys, "(Not a directory)")
+        _exits_2(["train", "hydra.run.dir='file/run'"], capsys, "(Not a directory)")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
 def test_a_sweep_with_a_failed_member_exits_2_naming_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # Hydra's basic launcher runs the members in this process; the valid one trains 20 steps.
     sweep = tmp_path / "sweep"
