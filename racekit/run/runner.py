@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
-from stable_baselines3.common.logger import configure
+from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.vec_env import VecMonitor
 
 from racekit.components.algos import ALGOS, AlgoEntry
@@ -261,7 +261,11 @@ def make_model(
             f"algo.policy_kwargs.cnn={spec.algo.params.policy_kwargs.cnn}: a CNN reads a camera's image; this "
             "observation is a vector (drop the key, or use observation=deepracer_camera)"
         )
-    return entry.cls(policy, env, seed=spec.seed, device=spec.device, **kwargs)
+    model = entry.cls(policy, env, seed=spec.seed, device=spec.device, **kwargs)
+    # Without a logger of its own, every learn() makes an empty SB3-<time> folder in the temp folder (hundreds from a
+    # sweep or the tests). A training stage sets its CSV/TensorBoard logger (train); everything else logs nowhere.
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def policy_for(name: str, space: Any) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -42,7 +43,10 @@ ALGOS_UNDER_TEST = {
 
 @pytest.mark.parametrize("n_envs", [1, pytest.param(4, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("algo", sorted(ALGOS_UNDER_TEST))
-def test_learn_exactly_trains_the_budget(algo: str, n_envs: int) -> None:
+def test_learn_exactly_trains_the_budget(
+    algo: str, n_envs: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3's own logger makes its SB3-<time> folder
     spec = load_spec(["track=oval", f"n_envs={n_envs}", "seed=3", *ALGOS_UNDER_TEST[algo]])
     env = VecMonitor(RaceVecEnv(spec, n_envs, seed=3))
     model = make_model(spec, ALGOS.get(spec.algo.type).factory(spec.algo.params), env, 300)
@@ -55,6 +59,7 @@ def test_learn_exactly_trains_the_budget(algo: str, n_envs: int) -> None:
         assert model.n_steps == 128 and model.rollout_buffer.buffer_size == 128
     else:
         assert model.train_freq.frequency == 64
+    assert list(tmp_path.glob("SB3-*")) == []  # make_model's model logs nowhere
     env.close()
 
 
