@@ -151,7 +151,9 @@ def test_racekit_s_own_arguments_are_checked_before_the_work(
     _exits_2(args, capsys, expected)
 
 
-def test_a_quoted_run_dir_is_checked_as_the_folder_hydra_uses(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_quoted_run_dir_is_checked_as_the_folder_hydra_uses(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     # Quoted, as racekit bench learning passes it: the check made a folder named "'" beside the real one.
     (tmp_path / "file").write_text("a regular file")
     with pytest.MonkeyPatch.context() as patch:
