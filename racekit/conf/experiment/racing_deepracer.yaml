@@ -5,6 +5,7 @@
 # after 900 s. Here it acts at DeepRacer's own 15 Hz, sees 1.5 s (at least 2 m) of road ahead, and its return keeps
 # the oval's proportions (about 70 for a lap's progress, a finishing bonus of ~40 at the limit's speed): 1.050 after
 # 900 s (one seed), 1.039 after 1800 s (median of 3). The runs: docs/results/learning/2026-12-17-deepracer.md.
+# With plan starts clipped to the road (2026-12-18): 1.052 after its 15M steps, 11 min (2026-12-18-deepracer-clip/).
 defaults:
   - racing_batched
   - override /vehicle: deepracer
