@@ -260,7 +260,16 @@ def resolve_track_set(container: dict[str, Any]) -> dict[str, Any]:
             )
     if problems:
         raise ConfigError("invalid config:\n" + "\n".join(problems))
-    track_set["members"] = members
+    scales = track_set.get("width_scales") or []
+    if not isinstance(scales, list) or not all(isinstance(v, int | float) and 0.0 < v < 1.0 for v in scales):
+        raise ConfigError(f"track_set.width_scales: expected a list of numbers in (0, 1) (got {scales!r})")
+    named = list(names)
+    for scale in scales:
+        # A narrowed copy is a member like any other (its own name, limit and results); a member narrowed already
+        # (track.width_scale in its option) is narrowed further.
+        named += [f"{name}_w{scale:g}" for name in names]
+        members += [{**m, "width_scale": float(m.get("width_scale", 1.0)) * scale} for m in members[: len(names)]]
+    track_set["tracks"], track_set["members"] = named, members
     return container
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -279,6 +279,9 @@ class TrackSet(Section):
             ``w_k = max(1 - c_k, 0.1)`` with ``c_k`` the track's recent completion (an exponential average over
             about 20 episodes of each one's share of its target distance; the formulas:
             :mod:`racekit.envs.track_draw`, ``docs/simulator.md``).
+        width_scales: for each scale, a narrowed copy of every track (``track.width_scale``: the same centre line,
+            the road that share as wide), named ``NAME_wSCALE`` and appended to ``tracks``; each is a track of its
+            own, with its own limit. Empty: the tracks as they are (the default).
         members: the tracks as validated components, in the order of ``tracks``. racekit fills it from the track
             options (:func:`racekit.core.config.resolve_track_set`); the first member is also ``track``.
     """
@@ -287,6 +290,7 @@ class TrackSet(Section):
     name: str | None = None
     tracks: tuple[str, ...] = ()
     draw: Literal["uniform", "length", "hardness"] = "uniform"
+    width_scales: tuple[Annotated[float, Field(gt=0.0, lt=1.0)], ...] = ()
     members: tuple[Component, ...] = ()
 
     @property

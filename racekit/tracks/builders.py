@@ -1,7 +1,8 @@
 """Registry entries for tracks: what a config's ``track: {type: ..., ...}`` section can build.
 
 Each entry's parameters are a pydantic model, so the config validator knows every key and range. Every model has
-``reverse`` (drive the track the other way, via :meth:`Track.reversed`).
+``reverse`` (drive the track the other way, via :meth:`Track.reversed`) and ``width_scale`` (the same centre line on a
+narrower road, via :meth:`Track.narrowed`: a track set's ``width_scales`` trains on narrowed copies of its members).
 """
 
 from __future__ import annotations
@@ -20,8 +21,23 @@ from racekit.tracks.track import Track
 TRACKS: Registry[Track] = Registry[Track]("track")
 
 
-def _maybe_reversed(track: Track, reverse: bool) -> Track:
-    return track.reversed() if reverse else track
+class TrackParams(Params):
+    """What every track type takes besides its own parameters.
+
+    Args:
+        reverse: drive it the other way.
+        width_scale: the share of the road's width kept on each side of the centre line, in (0, 1] (1: the road as
+            it is).
+    """
+
+    reverse: bool = False
+    width_scale: float = Field(1.0, gt=0.0, le=1.0, description="share of the road width kept, (0, 1]")
+
+
+def _finish(track: Track, params: TrackParams) -> Track:
+    """``track`` narrowed by ``params.width_scale``, then driven the other way where ``params.reverse``."""
+    track = track.narrowed(params.width_scale)
+    return track.reversed() if params.reverse else track
 
 
 def _pick(value: object, choices: tuple[str, ...], what: str) -> object:
@@ -34,7 +50,7 @@ def _pick(value: object, choices: tuple[str, ...], what: str) -> object:
     return folded[value.lower()]
 
 
-class OvalParams(Params):
+class OvalParams(TrackParams):
     """Parameters of the ``oval`` track.
 
     Args:
@@ -49,10 +65,9 @@ class OvalParams(Params):
     radius: float = Field(60.0, gt=0.0, description="radius of the semicircles, m")
     width: float = Field(12.0, gt=0.0, description="road width, m")
     spacing: float = Field(2.0, gt=0.0, description="distance between centre points, m")
-    reverse: bool = False
 
 
-class GeneratedParams(Params):
+class GeneratedParams(TrackParams):
     """Parameters of the ``generated`` track (see :func:`~racekit.tracks.generator.generated_track`).
 
     Args:
@@ -77,10 +92,9 @@ class GeneratedParams(Params):
     roughness: float = Field(0.35, ge=0.0, le=0.8, description="perturbation relative to a circle")
     min_radius_factor: float = Field(3.0, ge=1.0, description="tightest radius, in half-widths")
     elevation_harmonics: int = Field(3, ge=1, le=16, description="highest harmonic of the elevation")
-    reverse: bool = False
 
 
-class DeepRacerParams(Params):
+class DeepRacerParams(TrackParams):
     """Parameters of the ``deepracer`` track.
 
     Args:
@@ -95,7 +109,6 @@ class DeepRacerParams(Params):
     route: str = Field(
         "reinvent_base", description=f"shipped DeepRacer route ({len(DEEPRACER_ROUTES)}): its file stem, WORLD_NAME"
     )
-    reverse: bool = False
     dedupe: bool = Field(True, description="drop repeated waypoints as today's simulator (false: the 2018-20 console)")
 
     @field_validator("route", mode="before")
@@ -104,7 +117,7 @@ class DeepRacerParams(Params):
         return _pick(value, DEEPRACER_ROUTES, "DeepRacer route")
 
 
-class TumParams(Params):
+class TumParams(TrackParams):
     """Parameters of the ``tum`` track.
 
     Args:
@@ -114,7 +127,6 @@ class TumParams(Params):
     """
 
     circuit: str = Field("Spielberg", description="shipped TUM circuit: " + ", ".join(TUM_CIRCUITS))
-    reverse: bool = False
 
     @field_validator("circuit", mode="before")
     @classmethod
@@ -122,7 +134,7 @@ class TumParams(Params):
         return _pick(value, TUM_CIRCUITS, "TUM circuit")
 
 
-class FileParams(Params):
+class FileParams(TrackParams):
     """Parameters of the ``file`` track.
 
     Args:
@@ -137,7 +149,6 @@ class FileParams(Params):
     path: str = Field(description="track file: DeepRacer route .npy or TUM .csv")
     format: Literal["auto", "deepracer", "tum"] = "auto"
     name: str | None = None
-    reverse: bool = False
     dedupe: bool = Field(True, description="DeepRacer .npy: drop repeated waypoints as today's simulator")
 
 
@@ -145,7 +156,7 @@ class FileParams(Params):
 def build_oval(params: OvalParams) -> Track:
     """Oval: two straights and two semicircles (defaults 200 m straights, 60 m radius, 12 m wide)."""
     track = oval_track(straight=params.straight, radius=params.radius, width=params.width, spacing=params.spacing)
-    return _maybe_reversed(track, params.reverse)
+    return _finish(track, params)
 
 
 @TRACKS.register("generated", GeneratedParams)
@@ -162,19 +173,19 @@ def build_generated(params: GeneratedParams) -> Track:
         min_radius_factor=params.min_radius_factor,
         elevation_harmonics=params.elevation_harmonics,
     )
-    return _maybe_reversed(track, params.reverse)
+    return _finish(track, params)
 
 
 @TRACKS.register("deepracer", DeepRacerParams)
 def build_deepracer(params: DeepRacerParams) -> Track:
     """AWS DeepRacer track from the shipped route files (Apache-2.0)."""
-    return _maybe_reversed(deepracer_route(params.route, dedupe=params.dedupe), params.reverse)
+    return _finish(deepracer_route(params.route, dedupe=params.dedupe), params)
 
 
 @TRACKS.register("tum", TumParams)
 def build_tum(params: TumParams) -> Track:
     """Real circuit from the shipped TUM racetrack-database (LGPL-3.0)."""
-    return _maybe_reversed(tum_circuit(params.circuit), params.reverse)
+    return _finish(tum_circuit(params.circuit), params)
 
 
 @TRACKS.register("file", FileParams)
@@ -185,4 +196,4 @@ def build_file(params: FileParams) -> Track:
         # Name the config key: the user fixes the config, not the loader.
         raise TrackError(f"track.path: file not found: {params.path} (resolved to {path.resolve()})")
     track = load_track_file(path, format=params.format, name=params.name, dedupe=params.dedupe)
-    return _maybe_reversed(track, params.reverse)
+    return _finish(track, params)

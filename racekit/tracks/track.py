@@ -807,6 +807,41 @@ class Track(Loops):
 
     # ------------------------------------------------------------------ other
 
+    def narrowed(self, scale: float) -> Track:
+        """The same centre line with the road ``scale`` times as wide on each side (the edges moved towards the
+        centre line; a DeepRacer route's border rows too, so its ``params`` see the narrower road).
+
+        Args:
+            scale: the share of each width kept, in (0, 1].
+
+        Raises:
+            TrackError: ``scale`` outside (0, 1].
+        """
+        if not 0.0 < scale <= 1.0:
+            raise TrackError(f"width_scale must be in (0, 1], got {scale:g}")
+        if scale == 1.0:
+            return self
+        borders = self.borders_raw
+        if borders is not None:
+            raw = np.concatenate([self.waypoints_raw, self.waypoints_raw], axis=1)  # beside inner and outer
+            borders = raw + scale * (borders - raw)
+        track = Track(
+            name=f"{self.name}_w{scale:g}",
+            centre=self.centre,
+            w_left=None,
+            w_right=None,
+            z=self.z if self.has_elevation else None,
+            left_edge=self.centre + scale * (self.left_edge - self.centre),
+            right_edge=self.centre + scale * (self.right_edge - self.centre),
+            waypoints_raw=self.waypoints_raw,
+            borders_raw=borders,
+            source=f"{self.source} (width x {scale:g})",
+            license=self.license,
+            allow_self_crossing=self.allow_self_crossing,
+        )
+        track.raw_index = self.raw_index.copy()  # the geometry rows are this track's, not the raw file's
+        return track
+
     def reversed(self) -> Track:
         """The same road driven the other way: same start point, left and right swapped."""
         order = np.roll(np.arange(len(self.centre))[::-1], 1)  # 0, N-1, N-2, ..., 1

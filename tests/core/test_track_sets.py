@@ -58,3 +58,22 @@ def test_each_member_has_a_spec_of_its_own() -> None:
     assert oval.track.type == "oval" and oval.seed == 7
     single = load_spec(BASE)
     assert single.per_track() == [("oval", single)]
+
+
+def test_width_scales_append_a_narrowed_copy_of_every_member() -> None:
+    spec = load_spec([*BASE, "track=[oval,spielberg]", "track_set.width_scales=[0.7,0.5]", "track.width_scale=0.8"])
+    assert spec.track_set.tracks == ("oval", "spielberg", "oval_w0.7", "spielberg_w0.7", "oval_w0.5", "spielberg_w0.5")
+    assert [m.params.width_scale for m in spec.track_set.members] == [1.0, 1.0, 0.7, 0.7, 0.5, 0.5]
+    assert spec.track_set.members[3].params.circuit == "Spielberg"
+    assert dict(spec.per_track())["oval_w0.5"].track.params.width_scale == 0.5
+
+
+@pytest.mark.parametrize("scales", ["[1.0]", "[0]", "[wide]"])
+def test_a_bad_width_scale_is_refused(scales: str) -> None:
+    with pytest.raises(ConfigError, match=r"track_set\.width_scales"):
+        load_spec([*BASE, "track=[oval,spielberg]", f"track_set.width_scales={scales}"])
+
+
+def test_a_track_s_width_scale_out_of_range_is_refused() -> None:
+    with pytest.raises(ConfigError, match=r"track\.width_scale"):
+        load_spec([*BASE, "track=oval", "track.width_scale=1.5"])

@@ -210,6 +210,28 @@ def test_reversed() -> None:
         np.testing.assert_allclose(back.w_left, track.w_left)
 
 
+def test_narrowed_keeps_the_centre_line_and_scales_each_width() -> None:
+    for track in (deepracer_route("AWS_track"), tum_circuit("Spielberg")):
+        narrow = track.narrowed(0.7)
+        np.testing.assert_array_equal(narrow.centre, track.centre)
+        np.testing.assert_allclose(narrow.w_left, 0.7 * track.w_left, rtol=1e-9)
+        np.testing.assert_allclose(narrow.w_right, 0.7 * track.w_right, rtol=1e-9)
+        assert narrow.length == pytest.approx(track.length, rel=1e-12)
+        assert narrow.name == f"{track.name}_w0.7"
+        assert narrow.polygon.area == pytest.approx(0.7 * track.polygon.area, rel=0.01)
+        np.testing.assert_array_equal(narrow.raw_index, track.raw_index)  # DeepRacer's waypoint indices hold
+        assert track.narrowed(1.0) is track
+    oval = oval_track()  # 6 m each side; the narrowed road 4.2 m
+    xy = np.array([[0.0, -60.0 + 5.0], [0.0, -60.0 - 5.0], [0.0, -60.0 + 4.0]])
+    np.testing.assert_array_equal(oval.contains(xy), [True, True, True])
+    np.testing.assert_array_equal(oval.narrowed(0.7).contains(xy), [False, False, True])
+    route = deepracer_route("AWS_track")
+    raw = np.concatenate([route.waypoints_raw, route.waypoints_raw], axis=1)
+    np.testing.assert_allclose(route.narrowed(0.5).borders_raw - raw, 0.5 * (route.borders_raw - raw))
+    with pytest.raises(TrackError, match="width_scale must be in"):
+        route.narrowed(1.5)
+
+
 def test_edge_segments_layout() -> None:
     track = deepracer_route("reinvent_base")
     n = len(track.centre)

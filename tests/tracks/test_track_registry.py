@@ -31,7 +31,7 @@ def test_registry_entries() -> None:
     assert set(TRACKS.names()) >= {"oval", "generated", "deepracer", "tum", "file"}
     for entry in TRACKS:
         assert entry.doc, entry.name
-        assert "reverse" in entry.params.model_fields, entry.name
+        assert {"reverse", "width_scale"} <= set(entry.params.model_fields), entry.name
 
 
 def test_required_options_are_shipped() -> None:

@@ -2,4 +2,5 @@
 type: deepracer
 route: 2022_april_pro
 reverse: false
+width_scale: 1.0
 dedupe: true

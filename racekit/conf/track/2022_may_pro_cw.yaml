@@ -2,4 +2,5 @@
 type: deepracer
 route: 2022_may_pro_cw
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: 2022_reinvent_champ_cw
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: 2022_summit_speedway_mini
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: dubai_open
 reverse: false
+width_scale: 1.0
 dedupe: true

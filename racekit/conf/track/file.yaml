@@ -4,3 +4,4 @@ path: ???
 format: auto
 name: null
 reverse: false
+width_scale: 1.0

@@ -2,4 +2,5 @@
 type: deepracer
 route: FS_June2020
 reverse: false
+width_scale: 1.0
 dedupe: true

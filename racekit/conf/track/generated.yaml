@@ -10,3 +10,4 @@ roughness: 0.35
 min_radius_factor: 3.0
 elevation_harmonics: 3
 reverse: false
+width_scale: 1.0

@@ -2,4 +2,5 @@
 type: deepracer
 route: July_2020
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: jyllandsringen_open
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,3 +2,4 @@
 type: tum
 circuit: Montreal
 reverse: false
+width_scale: 1.0

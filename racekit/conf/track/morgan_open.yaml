@@ -2,4 +2,5 @@
 type: deepracer
 route: morgan_open
 reverse: false
+width_scale: 1.0
 dedupe: true

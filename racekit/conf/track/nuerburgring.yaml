@@ -2,3 +2,4 @@
 type: tum
 circuit: Nuerburgring
 reverse: false
+width_scale: 1.0

@@ -2,3 +2,4 @@
 type: tum
 circuit: Oschersleben
 reverse: false
+width_scale: 1.0

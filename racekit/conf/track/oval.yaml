@@ -5,3 +5,4 @@ radius: 60.0
 width: 12.0
 spacing: 2.0
 reverse: false
+width_scale: 1.0

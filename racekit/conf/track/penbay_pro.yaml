@@ -2,4 +2,5 @@
 type: deepracer
 route: penbay_pro
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: red_star_pro
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: red_star_pro_cw
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: reInvent2019_track_ccw
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: Singapore_building
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,3 +2,4 @@
 type: tum
 circuit: Sochi
 reverse: false
+width_scale: 1.0

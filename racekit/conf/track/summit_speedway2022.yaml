@@ -2,4 +2,5 @@
 type: deepracer
 route: 2022_summit_speedway
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: thunder_hill_pro_cw
 reverse: false
+width_scale: 1.0
 dedupe: true

@@ -2,4 +2,5 @@
 type: deepracer
 route: Virtual_May19_Train_track
 reverse: false
+width_scale: 1.0
 dedupe: true

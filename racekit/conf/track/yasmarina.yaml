@@ -2,3 +2,4 @@
 type: tum
 circuit: YasMarina
 reverse: false
+width_scale: 1.0

@@ -55,3 +55,4 @@ tracks:
 - reinvent2022_champ
 - summit_speedway2022
 draw: uniform
+width_scales: []

@@ -26,3 +26,4 @@ tracks:
 - reinvent2024_champ
 - summit_speedway2022
 draw: uniform
+width_scales: []

@@ -102,3 +102,4 @@ tracks:
 - vegas_track
 - virtual_may19_train_track
 draw: uniform
+width_scales: []

@@ -2,3 +2,4 @@
 name: null
 tracks: []
 draw: uniform
+width_scales: []

@@ -8,3 +8,4 @@ tracks:
 - sochi
 - zandvoort
 draw: uniform
+width_scales: []

@@ -18,3 +18,4 @@ tracks:
 - spielberg
 - yasmarina
 draw: uniform
+width_scales: []
