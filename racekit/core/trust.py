@@ -169,12 +169,24 @@ def split_trust(args: Sequence[str]) -> tuple[list[str], list[str], bool]:
     return rest, files, whole
 
 
+def unquoted(value: str) -> str:
+    """An override's value as Hydra reads it: without the quotes around a quoted value (``hydra.run.dir='a=b/c'``,
+    ``reward.file="my reward.py"``), which would otherwise be part of a path.
+
+    Args:
+        value: the text after the override's ``=``.
+    """
+    if len(value) >= 2 and value[0] == value[-1] and value[0] in "'\"":
+        return value[1:-1]
+    return value
+
+
 def named_files(overrides: Sequence[str]) -> list[str]:
     """The files the user's own overrides name (``reward.file=x.py``): the code they name on the command line."""
     found = []
     for arg in overrides:
         key, sep, value = arg.partition("=")
-        path = Path(value.strip("'\"")).expanduser() if sep and value else None
+        path = Path(unquoted(value)).expanduser() if sep and value else None
         if path is not None and not key.startswith(("hydra.", "hydra/")) and _is_file(path):
             found.append(str(path.resolve()))
     return found

@@ -333,20 +333,12 @@ def train_command(args: list[str]) -> int:
         overrides = [*overrides, NO_HYDRA_RECORD]  # racekit writes the run's record (racekit.run.record)
         for o in overrides:
             if o.startswith("hydra.run.dir="):  # Hydra's answer to an impossible one is a traceback
-                writable_folder("hydra.run.dir", _unquoted(o.split("=", 1)[1]))
+                writable_folder("hydra.run.dir", trust.unquoted(o.split("=", 1)[1]))
     if not parsed.multirun:
         # An option named inside a preset (an experiment's defaults list) as well: Hydra's own answer to it would
         # be its search path. A sweep's members are composed by Hydra's launcher, each on its own.
         check_options(overrides)
     return _run_hydra(flags, overrides)
-
-
-def _unquoted(value: str) -> str:
-    """``value`` as Hydra reads it: without the quotes around a quoted override value (``hydra.run.dir='a=b/c'``),
-    which would otherwise make a folder named with the quote."""
-    if len(value) >= 2 and value[0] == value[-1] and value[0] in "'\"":
-        return value[1:-1]
-    return value
 
 
 def _compose_flags(command: str, args: list[str]) -> tuple[list[str], list[str]]:
