@@ -14,7 +14,7 @@ import numpy as np
 from racekit.core.spec import ExperimentSpec
 from racekit.envs.core import build_track, track_name
 from racekit.envs.race_env import RaceEnv
-from racekit.run.figures import plot_path, plot_telemetry, tightest_section
+from racekit.run.figures import plot_path, plot_telemetry, section_around, tightest_section
 from racekit.run.limit_hook import LimitPlan, LimitReference, limit_for
 from racekit.run.rundir import EvalDir
 from racekit.run.summary import (
@@ -283,8 +283,7 @@ def write_evaluation(
         records: the episodes of :func:`run_episodes`, with their ``telemetry`` from :func:`summarize`.
         track: the track they were driven on.
         out: the evaluation's folder.
-        zoom: ``(s0, s1)`` metres of arc length for ``path_zoom.png`` (default: the track's tightest section,
-            :func:`racekit.run.figures.tightest_section`).
+        zoom: ``(s0, s1)`` metres of arc length for ``path_zoom.png`` (default: :func:`zoom_section`).
 
     Returns:
         The summary.
@@ -297,11 +296,24 @@ def write_evaluation(
         for r in records:
             writer.writerows(r["trajectory"])
     plot_path(track, records, out.path_figure, title=_title(summary))
-    plot_path(track, records, out.path_zoom_figure, title=_title(summary), section=zoom or tightest_section(track))
+    plot_path(track, records, out.path_zoom_figure, title=_title(summary), section=zoom or zoom_section(records, track))
     write_episode_table(summary, out.episodes)
     write_telemetry(summary, records, out)
     write_summary(out.summary, summary)
     return summary
+
+
+def zoom_section(records: list[dict[str, Any]], track: Track) -> tuple[float, float]:
+    """``path_zoom.png``'s default section: the track's tightest (:func:`racekit.run.figures.tightest_section`), or,
+    where no episode completed a lap, the approach to where the first one left the road.
+
+    Args:
+        records: the episodes of :func:`run_episodes`.
+        track: the track they were driven on.
+    """
+    if records and all(r["lap_time_s"] is None for r in records) and records[0]["trajectory"]:
+        return section_around(track, float(records[0]["trajectory"][-1][TRAJECTORY_FIELDS.index("s")]))
+    return tightest_section(track)
 
 
 def write_telemetry(summary: Mapping[str, Any], records: list[dict[str, Any]], out: EvalDir) -> None:

@@ -158,6 +158,14 @@ def _zoom(ax: Any, track: Track, s0: float, s1: float) -> None:
     ax.set_ylim(cy - half, cy + half)
 
 
+def _section_length(track: Track, length_m: float | None) -> float:
+    """A zoom window's length, m: ``length_m``, else 8 % of the lap between 150 m and 400 m, and never more than a
+    quarter of a short lap (a DeepRacer route is 17-80 m: a 150 m window would be the whole lap)."""
+    if length_m is None:
+        length_m = float(np.clip(0.08 * track.length, min(150.0, 0.25 * track.length), 400.0))
+    return min(float(length_m), track.length)
+
+
 def tightest_section(track: Track, length_m: float | None = None) -> tuple[float, float]:
     """The stretch of track that turns the most: the window of ``length_m`` with the largest total |curvature|.
 
@@ -166,13 +174,12 @@ def tightest_section(track: Track, length_m: float | None = None) -> tuple[float
 
     Args:
         track: the track.
-        length_m: window length, m (default 8 % of the lap, between 150 m and 400 m).
+        length_m: window length, m (default 8 % of the lap, between 150 m and 400 m, at most a quarter of the lap).
 
     Returns:
         ``(s0, s1)``, metres of arc length; ``s1 < s0`` when the window crosses the start line.
     """
-    length = float(np.clip(0.08 * track.length, 150.0, 400.0) if length_m is None else length_m)
-    length = min(length, track.length)
+    length = _section_length(track, length_m)
     turning = np.abs(np.asarray(track.curvature)) * np.asarray(track.seg_len)  # rad per segment
     s = np.asarray(track.s[:-1])
     # Cumulative turning over two laps, so windows that cross the start line count too.
@@ -182,6 +189,22 @@ def tightest_section(track: Track, length_m: float | None = None) -> tuple[float
     total = c2[end] - c2[np.arange(len(s))]
     i = int(np.argmax(total))
     return float(s[i]), float((s[i] + length) % track.length)
+
+
+def section_around(track: Track, s_m: float, length_m: float | None = None) -> tuple[float, float]:
+    """The window of ``length_m`` (default as :func:`tightest_section`'s) that leads up to arc length ``s_m``: two
+    thirds of it before, one third after (where a car left the road: the approach shows why).
+
+    Args:
+        track: the track.
+        s_m: the arc length to frame, m.
+        length_m: window length, m.
+
+    Returns:
+        ``(s0, s1)``, metres of arc length; ``s1 < s0`` when the window crosses the start line.
+    """
+    length = _section_length(track, length_m)
+    return float((s_m - 2.0 * length / 3.0) % track.length), float((s_m + length / 3.0) % track.length)
 
 
 def _read_episodes(episodes_csv: Path) -> dict[str, np.ndarray] | None:

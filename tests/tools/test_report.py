@@ -13,12 +13,12 @@ import pytest
 import yaml
 from PIL import Image
 
-from racekit.run.evaluation import episode_rows, format_episodes
-from racekit.run.figures import tightest_section
+from racekit.run.evaluation import TRAJECTORY_FIELDS, episode_rows, format_episodes, zoom_section
+from racekit.run.figures import section_around, tightest_section
 from racekit.tools.cli import main as cli_main
 from racekit.tools.report import _ratio, build_report, thesis_results
 from racekit.tracks.generator import oval_track
-from racekit.tracks.loaders import tum_circuit
+from racekit.tracks.loaders import deepracer_route, tum_circuit
 from tests.conftest import SHARED_RUN, copy_of_tiny_run, run_racekit
 
 QUICK = ["experiment=thesis_formulation", "budget.steps=120", "algo.learning_starts=50", "log.progress_bar=false"]
@@ -52,6 +52,34 @@ def test_tightest_section_turns_the_most() -> None:
     others = [_window_turning(track, s, 300.0) for s in np.arange(0.0, track.length, 10.0)]
     assert best >= max(others) - 1e-9
     assert best > 2.0 * np.median(others)  # and it is a real corner complex, not a straight
+
+
+def test_a_short_track_zooms_on_a_quarter_of_its_lap_at_most() -> None:
+    # 150 m at least on a circuit (the oval, 777 m), but a DeepRacer route (reinvent2018, ~18 m) is shorter than
+    # that: its window is a quarter of the lap, not the whole lap (which once framed a single point).
+    oval = oval_track()
+    s0, s1 = tightest_section(oval)
+    assert (s1 - s0) % oval.length == pytest.approx(150.0)
+    route = deepracer_route("reinvent_base")
+    s0, s1 = tightest_section(route)
+    assert (s1 - s0) % route.length == pytest.approx(0.25 * route.length)
+    quarter = 0.25 * route.length
+    others = [_window_turning(route, s, quarter) for s in np.linspace(0.0, route.length, 60, endpoint=False)]
+    assert _window_turning(route, s0, quarter) >= max(others) - 1e-9
+
+
+def test_a_lap_that_left_the_road_zooms_on_its_approach() -> None:
+    oval = oval_track()
+    s0, s1 = section_around(oval, 10.0)  # across the start line: 100 m before, 50 m after
+    assert (10.0 - s0) % oval.length == pytest.approx(100.0) and (s1 - 10.0) % oval.length == pytest.approx(50.0)
+    at = TRAJECTORY_FIELDS.index("s")
+    rows = [[0.0] * len(TRAJECTORY_FIELDS) for _ in range(3)]
+    for row, s in zip(rows, (0.0, 150.0, 300.0), strict=True):
+        row[at] = s
+    off = [{"lap_time_s": None, "trajectory": rows}, {"lap_time_s": None, "trajectory": rows[:2]}]
+    assert zoom_section(off, oval) == section_around(oval, 300.0)  # where the first episode ended
+    lapped = [{**off[0], "lap_time_s": 40.0}, off[1]]
+    assert zoom_section(lapped, oval) == tightest_section(oval)  # a lap: the track's tightest section
 
 
 def test_ratio_to_the_limit_is_read_from_the_summary() -> None:
