@@ -70,7 +70,7 @@ def copy_of_tiny_run(tiny_run: tuple[Path, subprocess.CompletedProcess[str]], tm
 @pytest.fixture(autouse=True, scope="session")
 def _limit_cache(tmp_path_factory):
     """Evaluations solve and cache the physical limit: keep the cache in the session's temporary folder, not in
-    the user's ``~/.cache``."""
+    the user's ``~/.cache``, and solve rather than read the shipped limits."""
     if "RACEKIT_CACHE" not in os.environ:
         base = tmp_path_factory.getbasetemp()
         # pytest-xdist's workers each have a base folder under the run's: they share one cache there (its writes
@@ -79,6 +79,9 @@ def _limit_cache(tmp_path_factory):
         cache = root / "racekit_cache"
         cache.mkdir(exist_ok=True)
         os.environ["RACEKIT_CACHE"] = str(cache)
+    # The limits shipped with racekit (racekit.laptime.shipped) are not read: the suite's limits come from its own
+    # solves, so the solver's tests test the solver; tests/laptime/test_shipped_limits.py reads them.
+    os.environ.setdefault("RACEKIT_SHIPPED_LIMITS", "off")
     yield
 
 

@@ -5,7 +5,8 @@ Files are written atomically, so a killed solve never leaves a half-written entr
 lock (:func:`locked`), so two processes that need the same limit at once (two runs of a sweep side by side, two test
 workers) solve it once: the second waits and reads the first's entry. Other lap-time results use the
 same store in a sibling folder (``folder``): the envelopes identified in a backend's runs
-(:mod:`racekit.laptime.identify`) in ``envelope/``.
+(:mod:`racekit.laptime.identify`) in ``envelope/``. A limit the cache lacks is looked up among those shipped with
+racekit (:mod:`racekit.laptime.shipped`) before it is solved.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from racekit.laptime import shipped
 from racekit.laptime.entry import LimitEntry, as_entry
 from racekit.run.checkpoints import atomic_write_text
 from racekit.tracks import Track
@@ -86,9 +88,14 @@ def cache_key(track: Track, vehicle: VehicleParams, ds: float, margin_m: float) 
     return f"{track.name}_{vehicle.name}_{hashes}_ds{ds:.4g}_m{margin_m:.3g}_v{version}"
 
 
+def file_stem(key: str) -> str:
+    """The entry's file name without ``.json``: ``key`` with characters other than letters, digits and ``-_.`` as
+    ``-``."""
+    return "".join(c if c.isalnum() or c in "-_." else "-" for c in key)
+
+
 def _path(key: str, folder: str) -> Path:
-    safe = "".join(c if c.isalnum() or c in "-_." else "-" for c in key)
-    return cache_dir(folder) / f"{safe}.json"
+    return cache_dir(folder) / f"{file_stem(key)}.json"
 
 
 def load_json(key: str, folder: str) -> dict[str, Any] | None:
@@ -140,8 +147,10 @@ def locked(key: str, folder: str = LIMITS) -> Iterator[None]:
 
 
 def load(key: str) -> LimitEntry | None:
-    """The cached limit entry, or None (missing or unreadable)."""
+    """The cached limit entry, else the one shipped with racekit (:mod:`racekit.laptime.shipped`), or None."""
     data = load_json(key, LIMITS)
+    if data is None:
+        data = shipped.load(file_stem(key))
     return as_entry(data) if data is not None else None
 
 

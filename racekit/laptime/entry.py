@@ -71,6 +71,8 @@ class LimitStats(TypedDict):
 
     Keys:
         cache_hit: the entry was read from the cache (set on every read; stored as False).
+        shipped: the entry was read from the limits shipped with racekit (:mod:`racekit.laptime.shipped`), not
+            solved on this machine (set on every such read).
         qss: the cheap level's statistics.
         pm: the point-mass solve's (IPOPT's ``status``, ``success``, ``iterations``, ``wall_s``, ...).
         ref: the single-track solve's, the same keys plus its gear solves (``status`` says why where it was not
@@ -80,6 +82,7 @@ class LimitStats(TypedDict):
     """
 
     cache_hit: bool
+    shipped: NotRequired[bool]
     qss: QssStats
     pm: dict[str, Any]
     ref: dict[str, Any]

@@ -61,6 +61,12 @@ def _fmt(value: float | None) -> str:
     return f"{value:.2f} s" if value is not None else "not converged"
 
 
+def _origin(stats: Mapping[str, object]) -> str:
+    if stats.get("shipped"):
+        return " (shipped with racekit: solved once, for everyone)"
+    return " (cached)" if stats.get("cache_hit") else ""
+
+
 def format_entry(entry: LimitEntry) -> str:
     """The lines ``racekit optimal`` prints."""
     stats = entry["stats"]
@@ -71,7 +77,7 @@ def format_entry(entry: LimitEntry) -> str:
 
     lines = [
         f"track {entry['track']} ({entry['track_length_m']} m), vehicle {entry['vehicle']}, ds {entry['ds_m']:.3g} m, "
-        f"edge margin {entry['margin_m']:.3g} m" + (" (cached)" if stats.get("cache_hit") else ""),
+        f"edge margin {entry['margin_m']:.3g} m" + _origin(stats),
         f"centre line at the limit (QSS): {entry['t_centre_qss_s']:.2f} s",
         f"T_qss  {entry['t_qss_s']:.2f} s   (minimum-curvature line, quasi-steady speeds; {wall('qss')})",
         f"T_pm   {_fmt(entry['t_pm_s'])}   (point mass, IPOPT {stats['pm']['status']}; {wall('pm')})",
