@@ -71,7 +71,7 @@ def _stats(tracks: dict[str, Track], names: list[str]) -> str:
 
 def write_set(name: str, tracks: list[str], comment: str) -> None:
     """``racekit/conf/track_set/<name>.yaml``."""
-    fields = {"name": name, "tracks": tracks, "draw": "uniform", "width_scales": []}
+    fields = {"name": name, "tracks": tracks, "draw": "uniform", "width_scales": [], "width_wave_m": None}
     body = yaml.safe_dump(fields, sort_keys=False, width=118)
     (CONF / "track_set" / f"{name}.yaml").write_text(f"# {comment}\n# Written by benchmarks/track_splits.py.\n{body}")
 

@@ -263,12 +263,19 @@ def resolve_track_set(container: dict[str, Any]) -> dict[str, Any]:
     scales = track_set.get("width_scales") or []
     if not isinstance(scales, list) or not all(isinstance(v, int | float) and 0.0 < v < 1.0 for v in scales):
         raise ConfigError(f"track_set.width_scales: expected a list of numbers in (0, 1) (got {scales!r})")
+    wave = track_set.get("width_wave_m")
+    if wave is not None and not (isinstance(wave, int | float) and wave > 0.0):
+        raise ConfigError(f"track_set.width_wave_m: expected a positive length in metres or null (got {wave!r})")
     named = list(names)
     for scale in scales:
         # A narrowed copy is a member like any other (its own name, limit and results); a member narrowed already
         # (track.width_scale in its option) is narrowed further.
-        named += [f"{name}_w{scale:g}" for name in names]
-        members += [{**m, "width_scale": float(m.get("width_scale", 1.0)) * scale} for m in members[: len(names)]]
+        named += [f"{name}_w{scale:g}" + (f"_{wave:g}m" if wave is not None else "") for name in names]
+        members += [
+            {**m, "width_scale": float(m.get("width_scale", 1.0)) * scale}
+            | ({"width_wave_m": float(wave)} if wave is not None else {})
+            for m in members[: len(names)]
+        ]
     track_set["tracks"], track_set["members"] = named, members
     return container
 

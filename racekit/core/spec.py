@@ -282,6 +282,9 @@ class TrackSet(Section):
         width_scales: for each scale, a narrowed copy of every track (``track.width_scale``: the same centre line,
             the road that share as wide), named ``NAME_wSCALE`` and appended to ``tracks``; each is a track of its
             own, with its own limit. Empty: the tracks as they are (the default).
+        width_wave_m: None: the copies are narrowed evenly. Else each copy's road narrows and widens along the lap,
+            between its full width and ``SCALE`` of it, in waves about this long, m (``track.width_wave_m``); the
+            copies are named ``NAME_wSCALE_WAVEm``.
         members: the tracks as validated components, in the order of ``tracks``. racekit fills it from the track
             options (:func:`racekit.core.config.resolve_track_set`); the first member is also ``track``.
     """
@@ -291,6 +294,7 @@ class TrackSet(Section):
     tracks: tuple[str, ...] = ()
     draw: Literal["uniform", "length", "hardness"] = "uniform"
     width_scales: tuple[Annotated[float, Field(gt=0.0, lt=1.0)], ...] = ()
+    width_wave_m: float | None = Field(None, gt=0.0)
     members: tuple[Component, ...] = ()
 
     @property

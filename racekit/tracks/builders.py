@@ -1,8 +1,9 @@
 """Registry entries for tracks: what a config's ``track: {type: ..., ...}`` section can build.
 
 Each entry's parameters are a pydantic model, so the config validator knows every key and range. Every model has
-``reverse`` (drive the track the other way, via :meth:`Track.reversed`) and ``width_scale`` (the same centre line on a
-narrower road, via :meth:`Track.narrowed`: a track set's ``width_scales`` trains on narrowed copies of its members).
+``reverse`` (drive the track the other way, via :meth:`Track.reversed`), ``width_scale`` and ``width_wave_m`` (the same
+centre line on a narrower road, evenly or in waves, via :meth:`Track.narrowed`: a track set's ``width_scales`` trains on
+narrowed copies of its members).
 """
 
 from __future__ import annotations
@@ -28,15 +29,19 @@ class TrackParams(Params):
         reverse: drive it the other way.
         width_scale: the share of the road's width kept on each side of the centre line, in (0, 1] (1: the road as
             it is).
+        width_wave_m: None: ``width_scale`` everywhere. Else the share varies along the lap between 1 and
+            ``width_scale``, in waves about this long, m (:meth:`Track.narrowed`).
     """
 
     reverse: bool = False
     width_scale: float = Field(1.0, gt=0.0, le=1.0, description="share of the road width kept, (0, 1]")
+    width_wave_m: float | None = Field(None, gt=0.0, description="narrow in waves this long, m (None: evenly)")
 
 
 def _finish(track: Track, params: TrackParams) -> Track:
-    """``track`` narrowed by ``params.width_scale``, then driven the other way where ``params.reverse``."""
-    track = track.narrowed(params.width_scale)
+    """``track`` narrowed by ``params.width_scale`` (in waves of ``params.width_wave_m``), then driven the other way
+    where ``params.reverse``."""
+    track = track.narrowed(params.width_scale, params.width_wave_m)
     return track.reversed() if params.reverse else track
 
 

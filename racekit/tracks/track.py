@@ -807,35 +807,52 @@ class Track(Loops):
 
     # ------------------------------------------------------------------ other
 
-    def narrowed(self, scale: float) -> Track:
-        """The same centre line with the road ``scale`` times as wide on each side (the edges moved towards the
+    def narrowed(self, scale: float, wave_m: float | None = None) -> Track:
+        """The same centre line on a narrower road: each side's width times a share (the edges moved towards the
         centre line; a DeepRacer route's border rows too, so its ``params`` see the narrower road).
 
         Args:
-            scale: the share of each width kept, in (0, 1].
+            scale: the share of each width kept, in (0, 1]; with ``wave_m``, the share where the road is narrowest.
+            wave_m: None: the share is ``scale`` everywhere. Else it varies along the lap, a cosine from 1 at the
+                start line down to ``scale`` and back, in a whole number of waves about ``wave_m`` metres long
+                (at least one a lap): the road narrows and widens again, as a real route's does (a wide straight into
+                a narrow bend), so that a policy learns to keep off the edges rather than at a fixed offset.
 
         Raises:
-            TrackError: ``scale`` outside (0, 1].
+            TrackError: ``scale`` outside (0, 1], or ``wave_m`` not positive.
         """
         if not 0.0 < scale <= 1.0:
             raise TrackError(f"width_scale must be in (0, 1], got {scale:g}")
+        if wave_m is not None and not wave_m > 0.0:
+            raise TrackError(f"width_wave_m must be positive, got {wave_m:g}")
         if scale == 1.0:
             return self
+        waves = max(1, round(self.length / wave_m)) if wave_m is not None else 0
+
+        def share(s: np.ndarray) -> np.ndarray:
+            """The share of the width kept at arc lengths ``s``, as an (n, 1) column."""
+            if not waves:
+                return np.full((len(s), 1), scale)
+            dip = 0.5 * (1.0 - np.cos(2.0 * np.pi * waves * np.asarray(s) / self.length))
+            return (1.0 - (1.0 - scale) * dip)[:, None]
+
         borders = self.borders_raw
         if borders is not None:
             raw = np.concatenate([self.waypoints_raw, self.waypoints_raw], axis=1)  # beside inner and outer
-            borders = raw + scale * (borders - raw)
+            borders = raw + share(self.project(self.waypoints_raw).s) * (borders - raw)
+        k = share(self.s[:-1])
+        wave = f"_{wave_m:g}m" if wave_m is not None else ""
         track = Track(
-            name=f"{self.name}_w{scale:g}",
+            name=f"{self.name}_w{scale:g}{wave}",
             centre=self.centre,
             w_left=None,
             w_right=None,
             z=self.z if self.has_elevation else None,
-            left_edge=self.centre + scale * (self.left_edge - self.centre),
-            right_edge=self.centre + scale * (self.right_edge - self.centre),
+            left_edge=self.centre + k * (self.left_edge - self.centre),
+            right_edge=self.centre + k * (self.right_edge - self.centre),
             waypoints_raw=self.waypoints_raw,
             borders_raw=borders,
-            source=f"{self.source} (width x {scale:g})",
+            source=f"{self.source} (width x {scale:g}{f' at the narrowest, in {waves} waves a lap' if waves else ''})",
             license=self.license,
             allow_self_crossing=self.allow_self_crossing,
         )

@@ -68,6 +68,14 @@ def test_width_scales_append_a_narrowed_copy_of_every_member() -> None:
     assert dict(spec.per_track())["oval_w0.5"].track.params.width_scale == 0.5
 
 
+def test_width_wave_narrows_the_copies_in_waves() -> None:
+    spec = load_spec([*BASE, "track=[oval,spielberg]", "track_set.width_scales=[0.6]", "track_set.width_wave_m=8"])
+    assert spec.track_set.tracks == ("oval", "spielberg", "oval_w0.6_8m", "spielberg_w0.6_8m")
+    assert [m.params.width_wave_m for m in spec.track_set.members] == [None, None, 8.0, 8.0]
+    with pytest.raises(ConfigError, match=r"track_set\.width_wave_m"):
+        load_spec([*BASE, "track=[oval,spielberg]", "track_set.width_scales=[0.6]", "track_set.width_wave_m=-1"])
+
+
 @pytest.mark.parametrize("scales", ["[1.0]", "[0]", "[wide]"])
 def test_a_bad_width_scale_is_refused(scales: str) -> None:
     with pytest.raises(ConfigError, match=r"track_set\.width_scales"):

@@ -232,6 +232,31 @@ def test_narrowed_keeps_the_centre_line_and_scales_each_width() -> None:
         route.narrowed(1.5)
 
 
+def test_narrowed_in_waves_dips_to_the_scale_and_back() -> None:
+    oval = oval_track()  # 777 m: 8 waves of ~97 m
+    wavy = oval.narrowed(0.6, wave_m=100.0)
+    assert wavy.name == "oval_w0.6_100m"
+    np.testing.assert_array_equal(wavy.centre, oval.centre)
+    share = wavy.w_left / oval.w_left
+    waves = round(oval.length / 100.0)
+    expected = 1.0 - 0.4 * 0.5 * (1.0 - np.cos(2.0 * np.pi * waves * oval.s[:-1] / oval.length))
+    np.testing.assert_allclose(share, expected, atol=1e-9)
+    np.testing.assert_allclose(wavy.w_right / oval.w_right, expected, atol=1e-9)
+    assert share.max() == pytest.approx(1.0, abs=1e-3) and share.min() == pytest.approx(0.6, abs=1e-3)
+    # Full width at the start line, narrowest half a wave on.
+    assert share[0] == pytest.approx(1.0) and wavy.widths_at(np.array([oval.length / waves / 2]))[0][0] == (
+        pytest.approx(0.6 * 6.0, rel=1e-3)
+    )
+    route = deepracer_route("AWS_track")
+    wavy_route = route.narrowed(0.5, wave_m=10.0)
+    raw = np.concatenate([route.waypoints_raw, route.waypoints_raw], axis=1)
+    inner = (wavy_route.borders_raw - raw)[:, :2], (route.borders_raw - raw)[:, :2]
+    kept = np.linalg.norm(inner[0], axis=1) / np.linalg.norm(inner[1], axis=1)
+    assert kept.min() == pytest.approx(0.5, abs=0.02) and kept.max() == pytest.approx(1.0, abs=0.02)
+    with pytest.raises(TrackError, match="width_wave_m must be positive"):
+        route.narrowed(0.5, wave_m=0.0)
+
+
 def test_edge_segments_layout() -> None:
     track = deepracer_route("reinvent_base")
     n = len(track.centre)

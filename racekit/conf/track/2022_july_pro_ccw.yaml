@@ -3,4 +3,5 @@ type: deepracer
 route: 2022_july_pro_ccw
 reverse: false
 width_scale: 1.0
+width_wave_m: null
 dedupe: true

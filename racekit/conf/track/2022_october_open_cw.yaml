@@ -3,4 +3,5 @@ type: deepracer
 route: 2022_october_open_cw
 reverse: false
 width_scale: 1.0
+width_wave_m: null
 dedupe: true

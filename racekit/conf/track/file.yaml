@@ -5,3 +5,4 @@ format: auto
 name: null
 reverse: false
 width_scale: 1.0
+width_wave_m: null

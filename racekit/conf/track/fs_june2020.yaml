@@ -3,4 +3,5 @@ type: deepracer
 route: FS_June2020
 reverse: false
 width_scale: 1.0
+width_wave_m: null
 dedupe: true

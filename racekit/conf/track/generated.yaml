@@ -11,3 +11,4 @@ min_radius_factor: 3.0
 elevation_harmonics: 3
 reverse: false
 width_scale: 1.0
+width_wave_m: null

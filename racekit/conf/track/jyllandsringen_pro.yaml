@@ -3,4 +3,5 @@ type: deepracer
 route: jyllandsringen_pro
 reverse: false
 width_scale: 1.0
+width_wave_m: null
 dedupe: true

@@ -3,3 +3,4 @@ type: tum
 circuit: Montreal
 reverse: false
 width_scale: 1.0
+width_wave_m: null

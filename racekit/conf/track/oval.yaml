@@ -6,3 +6,4 @@ width: 12.0
 spacing: 2.0
 reverse: false
 width_scale: 1.0
+width_wave_m: null

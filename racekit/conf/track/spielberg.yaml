@@ -3,3 +3,4 @@ type: tum
 circuit: Spielberg
 reverse: false
 width_scale: 1.0
+width_wave_m: null

@@ -56,3 +56,4 @@ tracks:
 - summit_speedway2022
 draw: uniform
 width_scales: []
+width_wave_m: null

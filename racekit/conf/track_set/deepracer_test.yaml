@@ -27,3 +27,4 @@ tracks:
 - summit_speedway2022
 draw: uniform
 width_scales: []
+width_wave_m: null

@@ -103,3 +103,4 @@ tracks:
 - virtual_may19_train_track
 draw: uniform
 width_scales: []
+width_wave_m: null

@@ -3,3 +3,4 @@ name: null
 tracks: []
 draw: uniform
 width_scales: []
+width_wave_m: null

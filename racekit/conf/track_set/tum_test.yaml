@@ -9,3 +9,4 @@ tracks:
 - zandvoort
 draw: uniform
 width_scales: []
+width_wave_m: null

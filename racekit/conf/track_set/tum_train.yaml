@@ -19,3 +19,4 @@ tracks:
 - yasmarina
 draw: uniform
 width_scales: []
+width_wave_m: null
