@@ -102,7 +102,7 @@ def compact(entry: LimitEntry) -> dict[str, Any]:
     Args:
         entry: the entry as the cache holds it.
     """
-    out = {k: v for k, v in dict(entry).items() if not k.startswith(_REPLAY_PREFIXES)}
+    out: dict[str, Any] = {k: v for k, v in dict(entry).items() if not k.startswith(_REPLAY_PREFIXES)}
     out["t_replay_s"] = None
     out["stats"] = {k: v for k, v in out["stats"].items() if k != "shipped"} | {"cache_hit": False}
     out["line"] = _rounded(out["line"])

@@ -30,10 +30,10 @@ def oval():
 
 @pytest.fixture
 def shipped_on(monkeypatch, tmp_path: Path) -> Path:
-    """An empty user cache, shipped limits read (the suite turns them off)."""
+    """An empty user cache, shipped limits read (the suite turns them off); its limits' folder."""
     monkeypatch.setenv("RACEKIT_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv(shipped.SWITCH, "on")
-    return tmp_path / "cache"
+    return cache.cache_dir()
 
 
 def test_every_shipped_limit_answers_a_problem_racekit_poses_today():
