@@ -24,10 +24,14 @@ REQUIRED_EXTRA = {
     ("track", "file"): [f"track.path={SHIPPED_ROUTE}"],
     ("reward", "deepracer"): ["reward.sample=ex1"],  # plugin racekit-deepracer: the user's file, or a shipped one
     ("action", "deepracer_discrete"): ["algo=ppo"],  # a Discrete space: SAC (the default) cannot take it
-    # Its first circuit's plan starts would solve a 5.5 km circuit's limit at the first reset (minutes): the preset
-    # composes and builds the same from the centre line.
-    ("experiment", "racing_multitrack"): ["curriculum.random_start.from_plan=false"],
 }
+
+
+@pytest.fixture(autouse=True)
+def _shipped_limits(monkeypatch):
+    """The presets that start on the limit's plan read their tracks' shipped limits (racekit.laptime.shipped), as a
+    user's first run does, instead of solving them here (minutes for a circuit): the limit is not what this tests."""
+    monkeypatch.setenv("RACEKIT_SHIPPED_LIMITS", "on")
 
 # Options whose env drives an external simulator the project's machines lack: here they compose and validate, and
 # building their env is a RacekitError (exit 2) saying what to install or start; tests/backends/test_beamng_sim.py
