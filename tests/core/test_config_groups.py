@@ -33,6 +33,7 @@ def _shipped_limits(monkeypatch):
     user's first run does, instead of solving them here (minutes for a circuit): the limit is not what this tests."""
     monkeypatch.setenv("RACEKIT_SHIPPED_LIMITS", "on")
 
+
 # Options whose env drives an external simulator the project's machines lack: here they compose and validate, and
 # building their env is a RacekitError (exit 2) saying what to install or start; tests/backends/test_beamng_sim.py
 # builds and steps it where BNG_HOME points at BeamNG.tech.
