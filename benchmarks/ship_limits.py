@@ -8,7 +8,7 @@ Solve them first (hours on a 2-core machine; docs/multitrack.md), with the cars 
     racekit optimal experiment=racing_deepracer_multitrack track_set=deepracer_test check_mesh=false jobs=2
 
 then, from the repository root: ``.venv/bin/python benchmarks/ship_limits.py``. It ships every problem of
-:func:`racekit.laptime.shipped.problems` whose entry the cache holds solved (``T_ref`` converged, every check
+:func:`racekit.laptime.shipping.problems` whose entry the cache holds solved (``T_ref`` converged, every check
 passed), deletes the shipped files that are no longer among those problems (a track, a car or the solver changed:
 nothing would read them), and lists the problems it could not ship.
 """
@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import sys
 
-from racekit.laptime import cache, shipped
+from racekit.laptime import cache, shipped, shipping
 from racekit.laptime.entry import as_entry
 
 
 def main() -> int:
-    wanted = {stem: (track, vehicle) for stem, track, vehicle in shipped.problems()}
+    wanted = {stem: (track, vehicle) for stem, track, vehicle in shipping.problems()}
     written, missing = 0, []
     for stem, (track, vehicle) in sorted(wanted.items()):
         data = cache.load_json(stem, cache.LIMITS)  # this machine's solve (never a shipped file)

@@ -11,8 +11,9 @@ new solver version misses it and is solved as before. Every user then compares w
 An entry is what :func:`racekit.laptime.limit.solve_limit` stored, less what later baseline laps added (the replay's
 plans: the first baseline run computes its own), with its arrays (the racing line, the envelope) at 7 significant
 digits (a position to 0.1 mm on a 1 km circuit) and its lap times as solved; one xz-compressed JSON file each.
-``benchmarks/ship_limits.py`` writes them from a cache that holds the solves; ``RACEKIT_SHIPPED_LIMITS=off`` stops
-racekit from reading them (the solver's own tests run so).
+``benchmarks/ship_limits.py`` writes them from a cache that holds the solves (which ones:
+:mod:`racekit.laptime.shipping`); ``RACEKIT_SHIPPED_LIMITS=off`` stops racekit from reading them (the solver's own
+tests run so).
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ from __future__ import annotations
 import json
 import lzma
 import os
-from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -34,16 +34,6 @@ SWITCH = "RACEKIT_SHIPPED_LIMITS"
 DIGITS = 7
 # What baseline laps add to an entry after its solve (racekit.laptime.drivers): not shipped.
 _REPLAY_PREFIXES = ("t_replay", "replay_plan", "standing_plan")
-
-# (experiment, track set) whose every member's limit ships: the presets' tracks, with their presets' cars.
-SHIPPED_SETS = (
-    ("racing_multitrack", "tum_train"),
-    ("racing_multitrack", "tum_test"),
-    ("racing_deepracer_multitrack", "deepracer_train"),
-    ("racing_deepracer_multitrack", "deepracer_test"),
-)
-# Experiments whose one track's limit ships (the default's oval).
-SHIPPED_TRACKS = ("racing_batched",)
 
 
 def enabled() -> bool:
@@ -123,23 +113,3 @@ def write(entry: LimitEntry, name: str, folder: Path | None = None) -> Path:
     body = json.dumps(compact(entry), separators=(",", ":"), sort_keys=True).encode()
     path.write_bytes(lzma.compress(body, preset=9 | lzma.PRESET_EXTREME))
     return path
-
-
-def problems() -> Iterator[tuple[str, str, str]]:
-    """``(cache file name, track, vehicle)`` of every limit racekit ships, as racekit names them today: a shipped
-    file that is none of these is stale (its track, car or solver changed)."""
-    # Imported here: the cache reads this module, and these read the cache.
-    from racekit.core.config import load_spec
-    from racekit.envs.core import build_track
-    from racekit.laptime import cache
-    from racekit.laptime.limit import default_margin
-    from racekit.laptime.reference import default_ds
-
-    specs = [load_spec([f"experiment={experiment}", f"track_set={name}"]) for experiment, name in SHIPPED_SETS]
-    specs += [load_spec([f"experiment={experiment}"]) for experiment in SHIPPED_TRACKS]
-    for spec in specs:
-        for track_name, alone in spec.per_track():
-            track, vehicle = build_track(alone), alone.vehicle
-            ds = default_ds(track, vehicle.wheelbase_m)
-            key = cache.cache_key(track, vehicle, ds, default_margin(track))
-            yield cache.file_stem(key), track_name, vehicle.name

@@ -12,7 +12,7 @@ import pytest
 
 from racekit.core.config import load_spec
 from racekit.envs.core import build_track
-from racekit.laptime import cache, shipped
+from racekit.laptime import cache, shipped, shipping
 from racekit.laptime.limit import cached_limit, default_margin, limit_for_evaluation, solve_limit
 from racekit.laptime.reference import default_ds
 
@@ -37,7 +37,7 @@ def shipped_on(monkeypatch, tmp_path: Path) -> Path:
 
 
 def test_every_shipped_limit_answers_a_problem_racekit_poses_today():
-    wanted = {name: (track, vehicle) for name, track, vehicle in shipped.problems()}
+    wanted = {name: (track, vehicle) for name, track, vehicle in shipping.problems()}
     on_disk = shipped.names()
     stale = sorted(set(on_disk) - set(wanted))
     assert not stale, f"shipped limits no run asks for (re-solve, then run benchmarks/ship_limits.py): {stale}"
