@@ -38,7 +38,7 @@ eval:
   episodes: 1
   deterministic: true
   select_every_steps: 2000  # keep the model that drives the best evaluation lap (whole-lap stages); null: off
-  select_tracks: 4  # on a track set: the tracks each selection drives (the same ones, spread over the set)
+  select_tracks: 4  # on a track set: the tracks each selection drives at once (spread over the set), or all
 
 checkpoint:
   every_steps: 10000

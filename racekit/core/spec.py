@@ -175,15 +175,16 @@ class EvalSettings(Section):
         select_every_steps: during stages that train on the whole lap, drive one evaluation lap this often and keep
             the model that drove the best one as ``models/best.zip`` (SB3's EvalCallback idea; the thesis likewise
             picked its best stage). The final evaluation then uses it. None: evaluate the last model.
-        select_tracks: on a track set, how many of its tracks each selection drives (one lap each): that many,
-            spread evenly over the set's order, the same ones every time, so that selections compare; the model
-            kept is the one with the best median ratio to ``T_ref`` over them (:class:`racekit.run.runner.BestLap`).
+        select_tracks: on a track set, how many of its tracks each selection drives (one lap each, all at once in
+            one batch): that many, spread evenly over the set's order, the same ones every time, so that selections
+            compare, or ``all``; the model kept is the one that completes most of them, then with the best median
+            ratio to ``T_ref`` over them (:mod:`racekit.run.set_selection`).
     """
 
     episodes: int = Field(1, ge=1)
     deterministic: bool = True
     select_every_steps: int | None = Field(2000, ge=1)
-    select_tracks: int = Field(4, ge=1, le=64)
+    select_tracks: Annotated[int, Field(ge=1)] | Literal["all"] = 4
 
 
 class CheckpointSettings(Section):

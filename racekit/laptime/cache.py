@@ -155,5 +155,10 @@ def load(key: str) -> LimitEntry | None:
 
 
 def store(key: str, entry: LimitEntry) -> Path:
-    """Write a limit entry atomically; return its path."""
-    return store_json(key, dict(entry), LIMITS)
+    """Write a limit entry atomically; return its path. An entry read from racekit's shipped files and changed here
+    (its cheap level redone) is the user's own from then on: it loses ``stats.shipped``."""
+    data = dict(entry)
+    stats = data.get("stats")
+    if isinstance(stats, dict) and "shipped" in stats:
+        data["stats"] = {k: v for k, v in stats.items() if k != "shipped"}
+    return store_json(key, data, LIMITS)

@@ -368,10 +368,15 @@ def _line(ref: Reference, st: Any, qss_line: Reference, v_qss: np.ndarray) -> Li
     }  # fmt: skip
 
 
+def default_key(track: Track, vehicle: VehicleParams) -> str:
+    """The cache key of ``vehicle``'s limit on ``track`` at the default grid step and margin: what an evaluation
+    reads and what racekit ships."""
+    return cache.cache_key(track, vehicle, default_ds(track, vehicle.wheelbase_m), default_margin(track))
+
+
 def cached_limit(track: Track, vehicle: VehicleParams) -> LimitEntry | None:
     """The cached entry for ``vehicle`` on ``track`` at the default grid step and margin, or None."""
-    ds = default_ds(track, vehicle.wheelbase_m)
-    return cache.load(cache.cache_key(track, vehicle, ds, default_margin(track)))
+    return cache.load(default_key(track, vehicle))
 
 
 # The backends without a closed-form limit whose envelope is identified by driving them (an estimated limit).

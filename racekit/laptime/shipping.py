@@ -9,8 +9,7 @@ from collections.abc import Iterator
 from racekit.core.config import load_spec
 from racekit.envs.core import build_track
 from racekit.laptime import cache
-from racekit.laptime.limit import default_margin
-from racekit.laptime.reference import default_ds
+from racekit.laptime.limit import default_key
 
 # (experiment, track set) whose every member's limit ships: the presets' tracks, with their presets' cars.
 SHIPPED_SETS = (
@@ -30,7 +29,4 @@ def problems() -> Iterator[tuple[str, str, str]]:
     specs += [load_spec([f"experiment={experiment}"]) for experiment in SHIPPED_TRACKS]
     for spec in specs:
         for track_name, alone in spec.per_track():
-            track, vehicle = build_track(alone), alone.vehicle
-            ds = default_ds(track, vehicle.wheelbase_m)
-            key = cache.cache_key(track, vehicle, ds, default_margin(track))
-            yield cache.file_stem(key), track_name, vehicle.name
+            yield cache.file_stem(default_key(build_track(alone), alone.vehicle)), track_name, alone.vehicle.name

@@ -37,7 +37,7 @@ from racekit.run.figures import plot_training, plot_training_stages
 from racekit.run.model_files import load_model, load_replay_buffer
 from racekit.run.rewind import rewind, snapshot_best
 from racekit.run.rundir import RunDir
-from racekit.run.set_selection import SelectionTrack, drive_selection, selection_score, selection_tracks
+from racekit.run.set_selection import SetSelection, drive_selection, selection_score, selection_tracks
 from racekit.run.summary import EvalSummary, SummaryExtras
 from racekit.run.threads import configure_threads
 from racekit.run.track_sets import evaluate_set, training_tracks
@@ -162,7 +162,7 @@ class BestLap(BaseCallback):
         track: Track,
         started: float,
         begin: int,
-        on_set: list[SelectionTrack] | None = None,
+        on_set: SetSelection | None = None,
     ) -> None:
         super().__init__()
         self.spec, self.run, self.progress, self.every, self.started = spec, run, progress, every, started

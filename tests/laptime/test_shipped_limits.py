@@ -13,8 +13,7 @@ import pytest
 from racekit.core.config import load_spec
 from racekit.envs.core import build_track
 from racekit.laptime import cache, shipped, shipping
-from racekit.laptime.limit import cached_limit, default_margin, limit_for_evaluation, solve_limit
-from racekit.laptime.reference import default_ds
+from racekit.laptime.limit import cached_limit, default_key, limit_for_evaluation, solve_limit
 
 # With tests/laptime/test_laptime.py, whose module solves the oval's limit into the session's cache first.
 pytestmark = pytest.mark.xdist_group("laptime")
@@ -24,8 +23,7 @@ pytestmark = pytest.mark.xdist_group("laptime")
 def oval():
     spec = load_spec(["track=oval", "vehicle=etk800"])
     track = build_track(spec)
-    key = cache.cache_key(track, spec.vehicle, default_ds(track, spec.vehicle.wheelbase_m), default_margin(track))
-    return track, spec.vehicle, cache.file_stem(key)
+    return track, spec.vehicle, cache.file_stem(default_key(track, spec.vehicle))
 
 
 @pytest.fixture
@@ -79,6 +77,19 @@ def test_the_user_cache_comes_before_the_shipped_limit(oval, shipped_on):
     (shipped_on / f"{name}.json").write_text(json.dumps(mine))
     entry = cached_limit(track, vehicle)
     assert entry is not None and entry["t_ref_s"] == 12.5 and not entry["stats"].get("shipped")
+
+
+def test_a_shipped_limit_stored_into_the_user_cache_is_the_user_s(oval, shipped_on):
+    """As when its cheap level is redone for a newer QSS version: the stored copy is no longer a shipped one."""
+    track, vehicle, _ = oval
+    key = default_key(track, vehicle)
+    entry = cache.load(key)
+    assert entry is not None and entry["stats"]["shipped"] is True
+    cache.store(key, entry)
+    stored = json.loads(next(shipped_on.glob("*.json")).read_text())
+    assert "shipped" not in stored["stats"] and stored["t_ref_s"] == entry["t_ref_s"]
+    again = cached_limit(track, vehicle)
+    assert again is not None and not again["stats"].get("shipped")
 
 
 def test_switched_off_no_shipped_limit_is_read(oval, shipped_on, monkeypatch):
