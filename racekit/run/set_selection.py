@@ -94,8 +94,9 @@ def lap_pace(lap_s: float | None, t_ref_s: float | None, length_m: float) -> flo
 
 def drive_laps(selection: SetSelection, policy: Policy) -> tuple[np.ndarray, np.ndarray]:
     """One lap from rest on each of the selection's tracks, all cars at once: ``(completion, lap time)`` per track,
-    each ``(k,)`` (the lap NaN where not completed). A car whose episode ended waits at its start line for the
-    others (restarted there, so it never drives off into places no training car saw).
+    each ``(k,)`` (the lap NaN where not completed). A car whose episode ended is restarted on its start line and
+    drives on, unrecorded, until the last car ends (the batch steps anyway; a car left off the road would drive
+    into places no training car saw).
 
     Args:
         selection: from :func:`selection_tracks`.
